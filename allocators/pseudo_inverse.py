@@ -1,0 +1,145 @@
+"""Pseudo-inverse allocation and its saturation: Eqs. 13, 16, 17, T- and S-approximation (Sec. 4.2.2).
+
+Three linear maps tau -> T, one per ``base``:
+
+* ``pinv``: T = B^+ tau, the Moore-Penrose inverse of B; it ignores the weights, which is what a
+  controller without fault accommodation does.
+* ``wpinv``: T = (B W)^+ tau, the Moore-Penrose inverse of the *effective* matrix of Eq. 16. This is what
+  reproduces the paper's Tables 1 and 2 (see ``shared/notes/paper-errata.md``).
+* ``eq17``: T = W^-1 B^T (B W^-1 B^T)^-1 tau, Eq. 17 exactly as printed. It is the classical weighted
+  least-norm solution (min sum_i w_i T_i^2 s.t. B T = tau), which solves B T = tau, *not* Eq. 16's
+  B W T = tau: the printed formula and the tables disagree. Dead thrusters (w_i = 0) make W^-1 undefined;
+  they are left out (W^+ in place of W^-1), i.e. Eq. 17 over the live thrusters.
+
+and two ways back into [-1, 1]: ``truncate`` (T-approximation, clip each T_i) and ``scale``
+(S-approximation, divide by max_i |T_i| when it exceeds 1, which keeps the direction of tau).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from allocators.base import Allocator, BatchSolution, Solution
+from allocators.errors import OptionError
+
+Base = Literal["pinv", "wpinv", "eq17"]
+Saturation = Literal["truncate", "scale"]
+BASES: tuple[str, ...] = ("pinv", "wpinv", "eq17")
+SATURATIONS: tuple[str, ...] = ("truncate", "scale")
+
+
+def thrust_map(effectiveness: np.ndarray, weights: np.ndarray, base: Base) -> np.ndarray:
+    """The m x k matrix P with T = P tau for one ``base``; ``weights`` may be (m,) or stacked (..., m)."""
+    b = np.asarray(effectiveness, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    if base == "pinv":
+        return np.broadcast_to(np.linalg.pinv(b), (*w.shape[:-1], *b.T.shape))
+    if base == "wpinv":
+        return np.linalg.pinv(b * w[..., None, :])
+    if base == "eq17":
+        inverse_weights = np.divide(1.0, w, out=np.zeros_like(w), where=w > 0.0)  # W^+
+        b_w_inv = b * inverse_weights[..., None, :]  # B W^-1
+        return np.swapaxes(b_w_inv, -1, -2) @ np.linalg.pinv(b_w_inv @ b.T)
+    raise OptionError(f"unknown pseudo-inverse base {base!r}; choose one of {', '.join(BASES)}")
+
+
+def truncate(thrust: np.ndarray) -> np.ndarray:
+    """T-approximation: clip every T_i to [-1, 1]."""
+    return np.clip(thrust, -1.0, 1.0)
+
+
+def scale(thrust: np.ndarray) -> np.ndarray:
+    """S-approximation: T / max(1, ||T||_inf), row-wise; keeps the direction of T (and of tau)."""
+    norm = np.max(np.abs(thrust), axis=-1, keepdims=True)
+    return thrust / np.maximum(norm, 1.0)
+
+
+def saturate(thrust: np.ndarray, saturation: Saturation) -> tuple[np.ndarray, np.ndarray]:
+    """Apply ``truncate`` or ``scale``; return the saturated thrust and, per row, the status."""
+    inside = np.max(np.abs(thrust), axis=-1) <= 1.0
+    limited = truncate(thrust) if saturation == "truncate" else scale(thrust)
+    label = "truncated" if saturation == "truncate" else "scaled"
+    return limited, np.where(inside, "unsaturated", label)
+
+
+def _check_saturation(saturation: str) -> None:
+    if saturation not in SATURATIONS:
+        raise OptionError(f"unknown saturation {saturation!r}; choose one of {', '.join(SATURATIONS)}")
+
+
+class PseudoInverse(Allocator):
+    """``pinv``, ``wpinv``, ``wpinv-eq17``, ``truncate``, ``scale``: a linear map, then saturation.
+
+    The map is precomputed for the healthy weights and recomputed only when the weights change; batches
+    group rows by their weight vector, so the work is one matrix product per distinct weight pattern.
+    """
+
+    name = "wpinv"
+
+    def __init__(
+        self,
+        effectiveness: np.ndarray | None = None,
+        *,
+        base: Base = "wpinv",
+        saturation: Saturation = "truncate",
+        tolerance: float = 1e-6,
+    ) -> None:
+        super().__init__(effectiveness, tolerance=tolerance)
+        if base not in BASES:
+            raise OptionError(f"unknown pseudo-inverse base {base!r}; choose one of {', '.join(BASES)}")
+        _check_saturation(saturation)
+        self.base: Base = base
+        self.saturation: Saturation = saturation
+
+    def raw_thrust(self, demand: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+        """The pseudo-inverse solution before saturation (e.g. Table 1's T_4 = -1.12)."""
+        w = np.ones(self.thrusters) if weights is None else np.asarray(weights, dtype=float)
+        return thrust_map(self.effectiveness, w, self.base) @ np.asarray(demand, dtype=float)
+
+    def _solve(self, demand: np.ndarray, weights: np.ndarray) -> Solution:
+        thrust, status = saturate(self.raw_thrust(demand, weights), self.saturation)
+        return Solution(thrust, str(status))
+
+    def _solve_many(self, demands: np.ndarray, weights: np.ndarray) -> BatchSolution:
+        patterns, which = np.unique(weights, axis=0, return_inverse=True)
+        maps = thrust_map(self.effectiveness, patterns, self.base)
+        raw = np.einsum("nmk,nk->nm", maps[which.ravel()], demands)
+        thrust, status = saturate(raw, self.saturation)
+        return BatchSolution(thrust, status.astype(object), np.zeros(len(demands), dtype=int))
+
+
+class Inverse(Allocator):
+    """``inverse``: Eq. 13 for dead thrusters, then truncation (default) or scaling.
+
+    The dead columns of B are deleted and the square system B_i T = tau is solved (with the remaining
+    partial weights applied, B W). Where the live thrusters are more than the DOFs the reduced system is
+    solved in the least-norm sense. Either way the answer equals ``wpinv``'s: the Moore-Penrose inverse
+    of a matrix with zero columns has zero rows there, and that of a non-singular square matrix is its
+    inverse. Eq. 13 is thus the special case of Eq. 16's pseudo-inverse, which the tests pin down.
+    """
+
+    name = "inverse"
+
+    def __init__(
+        self,
+        effectiveness: np.ndarray | None = None,
+        *,
+        saturation: Saturation = "truncate",
+        tolerance: float = 1e-6,
+    ) -> None:
+        super().__init__(effectiveness, tolerance=tolerance)
+        _check_saturation(saturation)
+        self.saturation: Saturation = saturation
+
+    def _solve(self, demand: np.ndarray, weights: np.ndarray) -> Solution:
+        alive = weights > 0.0
+        reduced = self.effectiveness[:, alive] * weights[alive]
+        raw = np.zeros(self.thrusters)
+        if reduced.shape[0] == reduced.shape[1] and np.linalg.matrix_rank(reduced) == reduced.shape[0]:
+            raw[alive] = np.linalg.solve(reduced, demand)  # Eq. 13
+        else:
+            raw[alive] = np.linalg.lstsq(reduced, demand, rcond=None)[0]
+        thrust, status = saturate(raw, self.saturation)
+        return Solution(thrust, str(status))
