@@ -129,7 +129,9 @@ class Allocator(ABC):
     name: ClassVar[str] = ""
 
     def __init__(self, effectiveness: np.ndarray | None = None, *, tolerance: float = 1e-6) -> None:
-        self.effectiveness = check_effectiveness(ODIN_EFFECTIVENESS if effectiveness is None else effectiveness)
+        self.effectiveness = check_effectiveness(
+            ODIN_EFFECTIVENESS if effectiveness is None else effectiveness
+        )
         self.tolerance = float(tolerance)
 
     @property
@@ -220,4 +222,6 @@ class Allocator(ABC):
         from allocators.linf import exact_linf  # the exact closed form: the fallback of last resort
 
         safe = exact_linf(self.effectiveness, weights, demand)
-        return Solution(safe.thrust, f"{solution.status}; fallback to linf: {safe.status}", solution.iterations)
+        return Solution(
+            safe.thrust, f"{solution.status}; fallback to linf: {safe.status}", solution.iterations
+        )

@@ -89,7 +89,9 @@ class _LinfLP:
         q[-1] = 1.0
         cones = [clarabel.ZeroConeT(r), clarabel.NonnegativeConeT(2 * n)]
         self._b = np.zeros(r + 2 * n)
-        self.solver = clarabel.DefaultSolver(sparse.csc_matrix((n + 1, n + 1)), q, a, self._b, cones, settings)
+        self.solver = clarabel.DefaultSolver(
+            sparse.csc_matrix((n + 1, n + 1)), q, a, self._b, cones, settings
+        )
 
     def solve(self, rhs: np.ndarray) -> tuple[np.ndarray | None, str, int]:
         self._b[: rhs.size] = rhs
@@ -212,7 +214,9 @@ class Linf(Allocator):
             thrust[row], status[row], iterations[row] = self._solve(demands[row], weights[row])
         return BatchSolution(thrust, status, iterations)
 
-    def _closed_form_shared(self, demands: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    def _closed_form_shared(
+        self, demands: np.ndarray, weights: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | None:
         plan = self.plan(weights)
         if plan.rank_deficient or plan.null.shape[1] > 1:
             return None
@@ -223,7 +227,9 @@ class Linf(Allocator):
         values[:, plan.alive] = live
         return np.ones(demands.shape[0], dtype=bool), values
 
-    def _closed_form_rowwise(self, demands: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    def _closed_form_rowwise(
+        self, demands: np.ndarray, weights: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | None:
         """Batched SVD of every B diag(w_n); rows of full rank with a 1-D null space are solved at once."""
         if self.thrusters - self.dofs != 1:
             return None

@@ -19,7 +19,11 @@ from allocators.errors import OptionError, UnknownAllocatorError
 REGISTRY: dict[str, tuple[str, dict[str, Any], str]] = {
     "pinv": ("allocators.pseudo_inverse:PseudoInverse", {"base": "pinv"}, "B^+ tau, weights ignored (no FA)"),
     "wpinv": ("allocators.pseudo_inverse:PseudoInverse", {"base": "wpinv"}, "(B W)^+ tau, Eq. 16, truncated"),
-    "wpinv-eq17": ("allocators.pseudo_inverse:PseudoInverse", {"base": "eq17"}, "Eq. 17 as printed, truncated"),
+    "wpinv-eq17": (
+        "allocators.pseudo_inverse:PseudoInverse",
+        {"base": "eq17"},
+        "Eq. 17 as printed, truncated",
+    ),
     "truncate": ("allocators.pseudo_inverse:PseudoInverse", {"saturation": "truncate"}, "T-approximation"),
     "scale": ("allocators.pseudo_inverse:PseudoInverse", {"saturation": "scale"}, "S-approximation"),
     "inverse": ("allocators.pseudo_inverse:Inverse", {}, "Eq. 13: dead columns deleted, square inverse"),

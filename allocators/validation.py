@@ -55,10 +55,7 @@ def check_weights(weights: object | None, thrusters: int, rows: int | None = Non
 
     With ``rows`` given, a (m,) vector is broadcast to (rows, m) and a (rows, m) array is accepted.
     """
-    if weights is None:
-        array = np.ones(thrusters)
-    else:
-        array = _as_float(weights, "weights")
+    array = np.ones(thrusters) if weights is None else _as_float(weights, "weights")
     allowed = [(thrusters,)] if rows is None else [(thrusters,), (rows, thrusters)]
     if array.shape not in allowed:
         raise ShapeError(f"weights must have shape {' or '.join(map(str, allowed))}, got {array.shape}")

@@ -33,7 +33,9 @@ def test_eq10_yaw_row_as_printed_would_leave_yaw_uncontrollable():
 
 
 def test_max_generalised_force_is_four_times_the_row_entry():
-    np.testing.assert_allclose(max_generalised_force(odin_thrust_matrix(), 10.0), [40 * np.sin(np.pi / 4)] * 2 + [40 * ODIN_ARM])
+    np.testing.assert_allclose(
+        max_generalised_force(odin_thrust_matrix(), 10.0), [40 * np.sin(np.pi / 4)] * 2 + [40 * ODIN_ARM]
+    )
 
 
 def test_planar_layout_yaw_moment_is_r_cross_f():

@@ -1,0 +1,122 @@
+"""The exact minimum-l-infinity allocator: optimality, direction preservation, faults, batches."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+import allocators
+from allocators.linf import breakpoint_linf, exact_linf
+
+B = allocators.ODIN_EFFECTIVENESS
+
+
+def lp_optimum(effective: np.ndarray, demand: np.ndarray) -> float:
+    """Independent oracle: min t s.t. A T = tau, -t <= T_i <= t (scipy HiGHS)."""
+    k, m = effective.shape
+    c = np.r_[np.zeros(m), 1.0]
+    a_ub = np.block([[np.eye(m), -np.ones((m, 1))], [-np.eye(m), -np.ones((m, 1))]])
+    result = linprog(
+        c,
+        A_ub=a_ub,
+        b_ub=np.zeros(2 * m),
+        A_eq=np.c_[effective, np.zeros(k)],
+        b_eq=demand,
+        bounds=[(None, None)] * m + [(0, None)],
+        method="highs",
+    )
+    assert result.status == 0
+    return float(result.fun)
+
+
+def test_breakpoint_closed_form_equals_dense_scan_of_the_line():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        p, n = rng.normal(size=5), rng.normal(size=5)
+        best = breakpoint_linf(p, n)
+        s = np.linspace(-20, 20, 400_001)
+        scanned = np.min(np.max(np.abs(p[None] + s[:, None] * n[None]), axis=1))
+        assert np.max(np.abs(best)) <= scanned + 1e-9
+        assert np.max(np.abs(best)) >= scanned - 1e-3  # the scan's grid is 1e-4 in s
+
+
+def test_linf_matches_linprog_on_random_odin_demands_and_weights():
+    rng = np.random.default_rng(1)
+    linf = allocators.create("linf")
+    for _ in range(300):
+        w = rng.uniform(0.1, 1.0, size=4)
+        tau = rng.uniform(-0.5, 0.5, size=3)
+        optimum = lp_optimum(B * w, tau)
+        result = linf.allocate(tau, w)
+        if optimum <= 1.0:
+            assert result.feasible and result.status == "optimal"
+            assert np.max(np.abs(result.thrust)) == pytest.approx(optimum, abs=1e-9)
+        else:
+            assert result.status == "direction-preserved" and not result.feasible
+            assert np.max(np.abs(result.thrust)) == pytest.approx(1.0, abs=1e-12)
+            np.testing.assert_allclose(result.achieved, tau / optimum, atol=1e-9)
+
+
+def test_lp_path_for_a_two_dimensional_null_space_matches_linprog():
+    rng = np.random.default_rng(2)
+    effectiveness = rng.normal(size=(3, 5))
+    linf = allocators.create("linf", effectiveness)
+    for _ in range(100):
+        tau = rng.normal(size=3) * 0.5
+        optimum = lp_optimum(effectiveness, tau)
+        result = linf.allocate(tau)
+        assert np.max(np.abs(result.thrust)) == pytest.approx(min(optimum, 1.0), abs=1e-7)
+        np.testing.assert_allclose(result.achieved, tau / max(optimum, 1.0), atol=1e-9)
+
+
+def test_dead_thruster_gets_zero_thrust_and_eq13_answer():
+    tau = np.array([0.1, -0.2, 0.05])
+    result = allocators.create("linf").allocate(tau, [0, 1, 1, 1])
+    assert result.thrust[0] == 0.0
+    np.testing.assert_allclose(result.thrust[1:], np.linalg.solve(B[:, 1:], tau), atol=1e-12)
+
+
+def test_two_dead_thrusters_leave_yaw_partly_uncontrollable_and_say_so():
+    tau = np.array([0.2, 0.1, 0.3])
+    result = allocators.create("linf").allocate(tau, [0, 0, 1, 1])
+    assert result.status.startswith("rank-deficient")
+    assert not result.feasible
+    # what is allocated is the projection of tau on the range of the live columns
+    live = B[:, 2:]
+    projection = live @ np.linalg.lstsq(live, tau, rcond=None)[0]
+    np.testing.assert_allclose(result.achieved, projection, atol=1e-12)
+    # the unallocated part is what no live thruster can produce: orthogonal to their columns, not zero
+    np.testing.assert_allclose(live.T @ result.unallocated, 0.0, atol=1e-12)
+    assert np.linalg.norm(result.unallocated) > 0.05
+
+
+def test_all_thrusters_dead_gives_zero_thrust_not_an_error():
+    result = allocators.create("linf").allocate([0.1, 0.1, 0.1], [0, 0, 0, 0])
+    assert np.all(result.thrust == 0.0)
+    assert result.status.startswith("rank-deficient") and not result.feasible
+
+
+@pytest.mark.parametrize("weights", ["shared", "per-row"])
+def test_allocate_many_equals_allocate_row_by_row(weights):
+    rng = np.random.default_rng(3)
+    demands = rng.uniform(-1, 1, size=(400, 3))
+    w = np.array([0.5, 1, 1, 1]) if weights == "shared" else rng.uniform(0, 1, size=(400, 4))
+    if weights == "per-row":
+        w[::7, 2] = 0.0
+        w[::11, :2] = 0.0
+    linf = allocators.create("linf")
+    batch = linf.allocate_many(demands, w)
+    rows = np.broadcast_to(w, (400, 4))
+    for i in range(400):
+        single = linf.allocate(demands[i], rows[i])
+        np.testing.assert_allclose(batch.thrust[i], single.thrust, atol=1e-10)
+        assert batch.status[i] == single.status
+        assert batch.feasible[i] == single.feasible
+
+
+def test_exact_linf_is_a_pure_function_of_its_arguments():
+    tau, w = np.array([0.41, 0.35, 0.27]), np.array([0.5, 1, 1, 1])
+    first = exact_linf(B, w, tau)
+    second = exact_linf(B, w, tau)
+    np.testing.assert_array_equal(first.thrust, second.thrust)

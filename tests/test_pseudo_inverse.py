@@ -1,0 +1,67 @@
+"""Pseudo-inverse family (Eqs. 13, 16, 17) and the T- / S-approximations."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import allocators
+from allocators.pseudo_inverse import scale, truncate
+
+B = allocators.ODIN_EFFECTIVENESS
+
+
+def test_inverse_eq13_equals_wpinv_for_one_dead_thruster():
+    rng = np.random.default_rng(0)
+    inverse, wpinv = allocators.create("inverse"), allocators.create("wpinv")
+    for dead in range(4):
+        w = np.ones(4)
+        w[dead] = 0.0
+        for tau in rng.uniform(-0.4, 0.4, size=(20, 3)):
+            np.testing.assert_allclose(
+                inverse.allocate(tau, w).thrust, wpinv.allocate(tau, w).thrust, atol=1e-12
+            )
+
+
+def test_inverse_solves_the_square_system_of_the_live_thrusters():
+    tau = np.array([0.1, 0.05, -0.1])
+    result = allocators.create("inverse").allocate(tau, [1, 0, 1, 1])
+    assert result.thrust[1] == 0.0 and result.feasible
+    np.testing.assert_allclose(np.delete(B, 1, axis=1) @ np.delete(result.thrust, 1), tau, atol=1e-14)
+
+
+def test_pinv_ignores_the_weights_like_a_controller_without_accommodation():
+    pinv = allocators.create("pinv")
+    tau = np.array([0.1, 0.2, 0.05])
+    np.testing.assert_array_equal(pinv.allocate(tau, [0, 1, 1, 1]).thrust, pinv.allocate(tau).thrust)
+    assert not pinv.allocate(tau, [0, 1, 1, 1]).feasible
+
+
+def test_wpinv_meets_eq16_inside_the_bounds():
+    result = allocators.create("wpinv").allocate([0.1, 0.05, 0.02], [1, 0.75, 0.5, 1])
+    assert result.status == "unsaturated" and result.feasible
+
+
+def test_truncation_clips_and_scaling_keeps_direction():
+    raw = np.array([0.5, -2.0, 1.5, 0.1])
+    np.testing.assert_array_equal(truncate(raw), [0.5, -1.0, 1.0, 0.1])
+    np.testing.assert_allclose(scale(raw), raw / 2.0)
+    np.testing.assert_array_equal(scale(raw / 4), raw / 4)
+
+
+@pytest.mark.parametrize("name", ["pinv", "wpinv", "wpinv-eq17", "truncate", "scale", "inverse"])
+def test_batch_equals_single_calls(name):
+    rng = np.random.default_rng(1)
+    allocator = allocators.create(name)
+    demands = rng.uniform(-0.6, 0.6, size=(50, 3))
+    weights = rng.choice([0.0, 0.5, 1.0], size=(50, 4))
+    batch = allocator.allocate_many(demands, weights)
+    for i in range(50):
+        single = allocator.allocate(demands[i], weights[i])
+        np.testing.assert_allclose(batch.thrust[i], single.thrust, atol=1e-12)
+        assert batch.status[i] == single.status
+
+
+def test_eq17_leaves_dead_thrusters_out():
+    result = allocators.create("wpinv-eq17").allocate([0.1, 0.1, 0.0], [0, 1, 1, 1])
+    assert result.thrust[0] == 0.0
