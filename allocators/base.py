@@ -217,8 +217,11 @@ class Allocator(ABC):
     def _guard(self, demand: np.ndarray, weights: np.ndarray, solution: Solution) -> Solution:
         """Never pass on a NaN or out-of-bounds thrust: clip round-off, replace real failures by ``linf``."""
         thrust = np.asarray(solution.thrust, dtype=float)
-        if np.all(np.isfinite(thrust)) and np.max(np.abs(thrust), initial=0.0) <= 1.0 + BOUND_SLACK:
-            return Solution(np.clip(thrust, -1.0, 1.0), solution.status, solution.iterations)
+        peak = np.max(np.abs(thrust), initial=0.0)  # NaN if any entry is NaN
+        if peak <= 1.0 + BOUND_SLACK:
+            return Solution(
+                np.clip(thrust, -1.0, 1.0) if peak > 1.0 else thrust, solution.status, solution.iterations
+            )
         from allocators.linf import exact_linf  # the exact closed form: the fallback of last resort
 
         safe = exact_linf(self.effectiveness, weights, demand)

@@ -43,23 +43,19 @@ def breakpoint_linf(particular: np.ndarray, null: np.ndarray) -> np.ndarray:
     """
     p = np.asarray(particular, dtype=float)
     n = np.broadcast_to(np.asarray(null, dtype=float), p.shape)
+    m = p.shape[-1]
     size = np.abs(n)
     a = np.sign(n) * p
     active = size > RANK_TOL * np.max(size, axis=-1, keepdims=True)
-    denominator = size[..., :, None] + size[..., None, :]
-    valid = active[..., :, None] & active[..., None, :]
-    safe = np.where(valid, denominator, 1.0)
-    crossing = (a[..., :, None] * size[..., None, :] - a[..., None, :] * size[..., :, None]) / safe
-    crossing = np.where(valid, crossing, -np.inf)
-    m = p.shape[-1]
+    pair_size = size[..., :, None] + size[..., None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        crossing = (a[..., :, None] * size[..., None, :] - a[..., None, :] * size[..., :, None]) / pair_size
+        shift = -(a[..., :, None] + a[..., None, :]) / pair_size
+    if not active.all():
+        crossing = np.where(active[..., :, None] & active[..., None, :], crossing, -np.inf)
     best = np.argmax(crossing.reshape(*p.shape[:-1], m * m), axis=-1)
-    i, j = np.divmod(best, m)
-    a_i = np.take_along_axis(a, i[..., None], axis=-1)[..., 0]
-    a_j = np.take_along_axis(a, j[..., None], axis=-1)[..., 0]
-    s_i = np.take_along_axis(size, i[..., None], axis=-1)[..., 0]
-    s_j = np.take_along_axis(size, j[..., None], axis=-1)[..., 0]
-    s = -(a_i + a_j) / (s_i + s_j)
-    return p + s[..., None] * n
+    s = np.take_along_axis(shift.reshape(*p.shape[:-1], m * m), best[..., None], axis=-1)
+    return p + s * n
 
 
 @dataclass
