@@ -1,0 +1,172 @@
+"""The QPSO minimiser (Eqs. 18-20): known minima, the box, seeding, batches, stagnation, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import qpso
+
+
+def sphere(x: np.ndarray) -> np.ndarray:
+    return np.sum(x**2, axis=-1)
+
+
+def test_sphere_reaches_its_minimum_at_the_origin():
+    result = qpso.minimize(sphere, np.full(5, -5.0), np.full(5, 5.0), seed=0)
+    assert result.fun < 1e-10
+    np.testing.assert_allclose(result.x, 0.0, atol=1e-5)
+    assert result.iterations == 100 and result.stopped == "iterations"
+
+
+def test_shifted_quadratic_finds_the_optimum_on_the_boundary():
+    centre = np.array([2.0, -3.0, 0.5])  # outside the box in two coordinates
+
+    def shifted(x: np.ndarray) -> np.ndarray:
+        return np.sum((x - centre) ** 2, axis=-1)
+
+    result = qpso.minimize(shifted, -np.ones(3), np.ones(3), seed=1)
+    np.testing.assert_allclose(result.x, [1.0, -1.0, 0.5], atol=1e-6)
+    assert result.fun == pytest.approx(1.0 + 4.0, abs=1e-10)
+
+
+def test_every_evaluated_position_lies_in_the_box():
+    lower, upper = np.array([-1.0, 0.0]), np.array([0.5, 2.0])
+    seen: list[np.ndarray] = []
+
+    def recording(x: np.ndarray) -> np.ndarray:
+        seen.append(x.copy())
+        return np.sum((x - 10.0) ** 2, axis=-1)  # pulls every particle against the upper bounds
+
+    qpso.minimize(recording, lower, upper, seed=2)
+    positions = np.concatenate(seen)
+    assert np.all(positions >= lower) and np.all(positions <= upper)
+    assert np.any(positions == upper)  # clipped onto the bound, not reflected inside
+
+
+def test_same_seed_gives_bit_identical_results():
+    first = qpso.minimize(sphere, -np.ones(3), np.ones(3), seed=42)
+    second = qpso.minimize(sphere, -np.ones(3), np.ones(3), seed=42)
+    other = qpso.minimize(sphere, -np.ones(3), np.ones(3), seed=43)
+    np.testing.assert_array_equal(first.x, second.x)
+    np.testing.assert_array_equal(first.history, second.history)
+    assert not np.array_equal(first.history, other.history)
+
+
+def test_a_generator_is_advanced_so_a_call_sequence_repeats_from_the_same_seed():
+    def run_twice(seed: int) -> list[np.ndarray]:
+        rng = np.random.default_rng(seed)
+        return [qpso.minimize(sphere, -np.ones(2), np.ones(2), seed=rng).history for _ in range(2)]
+
+    first, second = run_twice(7), run_twice(7)
+    np.testing.assert_array_equal(first[0], second[0])
+    np.testing.assert_array_equal(first[1], second[1])
+    assert not np.array_equal(first[0], first[1])
+
+
+def test_minimize_is_the_single_problem_case_of_minimize_many():
+    lower, upper = -np.ones(2), np.ones(2)
+    single = qpso.minimize(sphere, lower, upper, seed=5)
+    batch = qpso.minimize_many(sphere, lower[None], upper[None], seed=5)
+    np.testing.assert_array_equal(single.x, batch.x[0])
+    np.testing.assert_array_equal(single.history, batch.history[0])
+
+
+def test_batch_of_problems_with_their_own_boxes_each_reaches_its_optimum():
+    rng = np.random.default_rng(3)
+    problems = 8
+    centre = rng.uniform(-3.0, 3.0, size=(problems, 2))
+    lower = rng.uniform(-2.0, -0.5, size=(problems, 2))
+    upper = rng.uniform(0.5, 2.0, size=(problems, 2))
+
+    def shifted(x: np.ndarray) -> np.ndarray:  # (N, P, d) -> (N, P), one centre per problem
+        return np.sum((x - centre[:, None, :]) ** 2, axis=-1)
+
+    result = qpso.minimize_many(shifted, lower, upper, seed=4)
+    optimum = np.clip(centre, lower, upper)
+    np.testing.assert_allclose(result.x, optimum, atol=1e-6)
+    np.testing.assert_allclose(result.fun, np.sum((optimum - centre) ** 2, axis=1), atol=1e-10)
+    assert len(result) == problems and result[3].x.shape == (2,)
+
+
+def test_history_is_the_non_increasing_best_value_from_the_initial_swarm_on():
+    result = qpso.minimize(sphere, -np.ones(2), np.ones(2), iterations=30, seed=6)
+    assert result.history.shape == (31,)
+    assert np.all(np.diff(result.history) <= 0.0)
+    assert result.history[-1] == result.fun == sphere(result.x)
+
+
+def test_stagnation_stops_a_problem_whose_best_value_no_longer_improves():
+    def flat_and_sphere(x: np.ndarray) -> np.ndarray:  # problem 0 is constant, problem 1 a sphere
+        return np.stack([np.zeros(x.shape[1]), sphere(x[1])])
+
+    result = qpso.minimize_many(flat_and_sphere, -np.ones(2), np.ones((2, 2)), stagnation=5, seed=8)
+    assert result.stopped[0] == "stagnation" and result.iterations[0] == 5
+    assert result.iterations[1] > 5
+    assert result[0].history.shape == (6,)
+
+
+def test_stagnation_tolerance_ignores_improvements_smaller_than_tol():
+    result = qpso.minimize(sphere, -np.ones(2), np.ones(2), stagnation=3, tol=10.0, seed=9)
+    assert result.stopped == "stagnation" and result.iterations == 3  # nothing improves by 10
+
+
+def test_nan_objective_values_count_as_worst():
+    def undefined_right(x: np.ndarray) -> np.ndarray:
+        value = np.sum((x - 0.2) ** 2, axis=-1)
+        return np.where(x[..., 0] > 0.1, np.nan, value)
+
+    result = qpso.minimize(undefined_right, -np.ones(1), np.ones(1), seed=10)
+    assert result.x[0] == pytest.approx(0.1, abs=1e-6)
+
+
+def test_a_degenerate_box_fixes_that_coordinate():
+    result = qpso.minimize(sphere, np.array([0.5, -1.0]), np.array([0.5, 1.0]), seed=11)
+    assert result.x[0] == 0.5
+    assert result.x[1] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_beta_schedule_is_linear_from_start_to_end_or_a_callable_or_a_constant():
+    linear = qpso.QpsoOptions(beta=(1.0, 0.5))
+    assert [linear.beta_at(f) for f in (0.0, 0.5, 1.0)] == [1.0, 0.75, 0.5]
+    assert qpso.QpsoOptions(beta=lambda f: 2.0 * f).beta_at(0.25) == 0.5
+    assert qpso.QpsoOptions(beta=0.8).beta_at(0.9) == 0.8
+
+
+def test_a_callable_beta_sees_the_iteration_fraction_from_zero_to_one():
+    fractions: list[float] = []
+
+    def beta(fraction: float) -> float:
+        fractions.append(fraction)
+        return 0.75
+
+    qpso.minimize(sphere, -np.ones(1), np.ones(1), iterations=5, beta=beta, seed=12)
+    assert fractions == [0.0, 0.25, 0.5, 0.75, 1.0]
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"particles": 0}, "particles"),
+        ({"iterations": -1}, "iterations"),
+        ({"iterations": 2.5}, "iterations"),
+        ({"beta": (1.0, -0.5)}, "beta"),
+        ({"beta": "fast"}, "beta"),
+        ({"stagnation": 0}, "stagnation"),
+        ({"tol": -1.0}, "tol"),
+    ],
+)
+def test_bad_options_raise_value_error_naming_the_option(options, message):
+    with pytest.raises(ValueError, match=message):
+        qpso.minimize(sphere, -np.ones(1), np.ones(1), **options)
+
+
+def test_bad_boxes_and_objectives_raise_value_error():
+    with pytest.raises(ValueError, match="exceed"):
+        qpso.minimize(sphere, np.ones(2), -np.ones(2))
+    with pytest.raises(ValueError, match="finite"):
+        qpso.minimize(sphere, -np.ones(2), np.array([1.0, np.inf]))
+    with pytest.raises(ValueError, match=r"\(d,\)"):
+        qpso.minimize(sphere, -np.ones((2, 2)), np.ones((2, 2)))
+    with pytest.raises(ValueError, match="objective"):
+        qpso.minimize(lambda x: np.zeros(3), -np.ones(2), np.ones(2), particles=5)
