@@ -191,9 +191,7 @@ class _QpsoAllocator(Allocator):
 
 def _rank_note(solutions: AffineSolutions, result: SearchResult) -> SearchResult:
     live, status, iterations = result
-    if solutions.rank_deficient:
-        status = np.array([f"rank-deficient, {s}" for s in status], dtype=object)
-    return live, status, iterations
+    return live, ("rank-deficient, " + status) if solutions.rank_deficient else status, iterations
 
 
 class Qpso1D(_QpsoAllocator):
