@@ -18,9 +18,10 @@ solution. Write any solution as T = T0 + N z; T0 lies in range(A^T), orthogonal 
 z = N^T T and, by Holder, |z_k| = |N_k . T| <= ||N_k||_1 ||T||_inf. Hence the box
 |z_k| <= r ||N_k||_1 contains every solution with ||T||_inf <= r: the optimum always, attainable or not,
 and every feasible point (||T||_inf <= 1) whenever T0 is saturated (r > 1), which is when the hybrid
-strategy calls QPSO. For qpso-1d the same bound gives |T_j| <= ||T*||_inf <= r: the paper's box
-[-1, 1] whenever wpinv saturates, narrowed to [-r, r] when it does not (which still holds the optimum,
-and makes the search scale-invariant: a tiny demand is searched in a tiny box).
+strategy calls QPSO. For qpso-1d the same bound gives |T_j| <= ||T*||_inf <= r, so T_j is searched in
+[-r, r]: it contains the paper's box [-1, 1] whenever wpinv saturates, and is narrower when it does not
+(still holding the optimum). Unlike a fixed [-1, 1] it also holds the optimum of an unattainable demand,
+and it makes the search scale-invariant: a tiny demand is searched in a tiny box.
 
 **Saturation.** If the best thrust found has ||T||_inf > 1 the demand is not attainable; the thrust is
 divided by its norm (the direction of tau is kept, status ``scaled``). Since the box holds the optimum, a
@@ -245,7 +246,7 @@ class Qpso(_QpsoAllocator):
     ``parametrisation="penalty"`` is the paper's "full 4-D" reading: T itself is searched in [-1, 1]^n (the
     live thrusters) with fitness ||T||_inf + penalty ||B W T - tau||_1. It is **inexact**: the equality is
     only approached, and with the default budget the l-inf gap to the optimum is large; it is kept for
-    comparison, status ``penalty``.
+    comparison, status ``penalty``. The paper gives no weight; ``penalty`` (rho) defaults to 10.
     """
 
     name = "qpso"
