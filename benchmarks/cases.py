@@ -1,0 +1,214 @@
+"""Benchmark test sets as data: layouts x fault patterns x demands, seeded, each case with a stable id.
+
+A case is one allocation problem: a layout's effectiveness B, weights W (Eq. 14) and a demand tau. Per
+layout the fault patterns are: healthy, each thruster dead (w_i = 0), the paper's partial faults
+W = diag(1/2 1 1 1) and diag(1 3/4 1/2 1) of Tables 1-2 (for layouts with 4 thrusters and 3 DOFs) and
+random partial faults. Per (layout, fault) the demands are: a grid, uniform random demands, random
+directions scaled onto the boundary of the attainable set (||T*||_inf = 1, T* the minimum-l-infinity
+thrust of Eq. 21) and the same directions ``beyond`` times further out, and, under the paper's faults,
+the paper's own demand.
+
+Every random draw comes from a generator seeded by (seed, the label of what is drawn), so a case does not
+depend on which other cases are built, and the same seed gives the same ids and numbers everywhere.
+Ids read ``layout/fault/demand``, e.g. ``odin/dead-1/boundary-003``.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import itertools
+import math
+import zlib
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from allocators import ODIN_EFFECTIVENESS
+from allocators.linf import LinfPlan, exact_linf
+from allocators.validation import check_effectiveness
+from benchmarks.tables import PUBLISHED
+
+#: linf optima up to 1 + ATTAINABLE_SLACK count as attainable (boundary demands sit at 1 +- round-off).
+ATTAINABLE_SLACK = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class Layout:
+    """A named effectiveness matrix B (k DOFs x m thrusters, normalised as Eq. 12)."""
+
+    name: str
+    effectiveness: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "effectiveness", check_effectiveness(self.effectiveness))
+
+    @property
+    def dofs(self) -> int:
+        return self.effectiveness.shape[0]
+
+    @property
+    def thrusters(self) -> int:
+        return self.effectiveness.shape[1]
+
+
+ODIN = Layout("odin", ODIN_EFFECTIVENESS)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One allocation problem and its reference: t* = min ||T||_inf s.t. B W T = tau (Eq. 21)."""
+
+    id: str
+    layout: str
+    fault: str
+    kind: str
+    demand: tuple[float, ...]
+    weights: tuple[float, ...]
+    linf_optimum: float
+
+    @property
+    def attainable(self) -> bool:
+        """Some thrust within the bounds |T_i| <= 1 delivers the demand exactly."""
+        return self.linf_optimum <= 1.0 + ATTAINABLE_SLACK
+
+
+@dataclass(frozen=True)
+class CaseSet:
+    """Layouts and the cases built on them, in a fixed order."""
+
+    layouts: tuple[Layout, ...]
+    cases: tuple[Case, ...]
+
+    def __len__(self) -> int:
+        return len(self.cases)
+
+    @property
+    def ids(self) -> tuple[str, ...]:
+        return tuple(case.id for case in self.cases)
+
+    def layout(self, name: str) -> Layout:
+        return next(layout for layout in self.layouts if layout.name == name)
+
+    def select(self, patterns: Sequence[str]) -> CaseSet:
+        """The cases whose id matches any of the shell-style ``patterns`` (e.g. ``odin/table-*/*``)."""
+        chosen = tuple(c for c in self.cases if any(fnmatch.fnmatchcase(c.id, p) for p in patterns))
+        return CaseSet(self.layouts, chosen)
+
+    def groups(self) -> dict[tuple[str, str], tuple[Case, ...]]:
+        """Cases by (layout, fault), in order: the unit a benchmark worker solves with one allocator."""
+        grouped: dict[tuple[str, str], list[Case]] = {}
+        for case in self.cases:
+            grouped.setdefault((case.layout, case.fault), []).append(case)
+        return {key: tuple(cases) for key, cases in grouped.items()}
+
+
+def linf_optimum(effectiveness: np.ndarray, weights: np.ndarray, demand: np.ndarray) -> float:
+    """t* = min ||T||_inf s.t. B W T = tau, without the bounds; ``inf`` where no thrust reaches tau.
+
+    ``exact_linf`` returns T* itself when t* <= 1 and T* / t* otherwise (direction kept, so
+    B W T = tau / t*); in both cases t* = ||T||_inf ||tau|| / ||B W T||. A demand outside the range of
+    B W (a rank-deficient fault) is reached in no direction-preserving way: t* = inf.
+    """
+    tau = np.asarray(demand, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    size = float(np.linalg.norm(tau))
+    if size == 0.0:
+        return 0.0
+    thrust = exact_linf(effectiveness, w, tau).thrust
+    achieved = effectiveness @ (w * thrust)
+    reach = float(np.linalg.norm(achieved))
+    if reach == 0.0 or np.linalg.norm(achieved * (size / reach) - tau) > 1e-9 * size:
+        return math.inf
+    return float(np.max(np.abs(thrust)) * size / reach)
+
+
+def _rng(seed: int, label: str) -> np.random.Generator:
+    return np.random.default_rng([seed, zlib.crc32(label.encode())])
+
+
+def fault_patterns(layout: Layout, seed: int, random_faults: int) -> dict[str, tuple[float, ...]]:
+    """name -> weights: healthy, ``dead-i``, the paper's ``table-1`` / ``table-2``, ``partial-ii``.
+
+    A random partial fault draws every weight uniformly from [0.25, 1].
+    """
+    m = layout.thrusters
+    faults = {"healthy": (1.0,) * m}
+    for i in range(m):
+        faults[f"dead-{i + 1}"] = tuple(0.0 if j == i else 1.0 for j in range(m))
+    for number, table in enumerate(PUBLISHED, start=1):
+        if len(table.weights) == m and len(table.demand) == layout.dofs:
+            faults[f"table-{number}"] = table.weights
+    draws = _rng(seed, f"{layout.name}/faults").uniform(0.25, 1.0, size=(random_faults, m))
+    for i, weights in enumerate(draws):
+        faults[f"partial-{i + 1:02d}"] = tuple(float(w) for w in weights)
+    return faults
+
+
+def grid_demands(dofs: int, span: float, points: int) -> np.ndarray:
+    """Every combination of ``points`` levels in [-span, span] per DOF, the origin left out."""
+    levels = np.linspace(-span, span, points)
+    grid = np.array(list(itertools.product(levels, repeat=dofs)))
+    return grid[np.any(grid != 0.0, axis=1)]
+
+
+def boundary_demands(layout: Layout, weights: np.ndarray, rng: np.random.Generator, count: int) -> np.ndarray:
+    """``count`` random directions in the range of B W, each scaled so that t* = 1 (Eq. 21)."""
+    basis = LinfPlan.build(layout.effectiveness, weights).range_basis
+    if basis.shape[1] == 0:
+        return np.empty((0, layout.dofs))
+    directions = rng.standard_normal((count, basis.shape[1])) @ basis.T
+    return np.array([d / linf_optimum(layout.effectiveness, weights, d) for d in directions])
+
+
+def build_cases(
+    layouts: Iterable[Layout] = (ODIN,),
+    *,
+    seed: int = 0,
+    random_faults: int = 4,
+    grid_span: float = 0.4,
+    grid_points: int = 3,
+    random_demands: int = 20,
+    random_span: float = 0.5,
+    boundary: int = 10,
+    beyond: float = 1.2,
+) -> CaseSet:
+    """The benchmark set: for each layout, fault pattern and demand family, one :class:`Case`."""
+    layouts = tuple(layouts)
+    names = [layout.name for layout in layouts]
+    if len(set(names)) != len(names):
+        raise ValueError(f"layout names must be unique, got {names}")
+    cases: list[Case] = []
+    for layout in layouts:
+        grid = grid_demands(layout.dofs, grid_span, grid_points)
+        for fault, weight_tuple in fault_patterns(layout, seed, random_faults).items():
+            weights = np.array(weight_tuple)
+            label = f"{layout.name}/{fault}"
+            on_boundary = boundary_demands(layout, weights, _rng(seed, f"{label}/boundary"), boundary)
+            families = {
+                "grid": grid,
+                "random": _rng(seed, f"{label}/random").uniform(
+                    -random_span, random_span, (random_demands, layout.dofs)
+                ),
+                "boundary": on_boundary,
+                "beyond": beyond * on_boundary,
+            }
+            for kind, demands in families.items():
+                for i, demand in enumerate(demands):
+                    cases.append(_case(layout, fault, weights, f"{kind}-{i:03d}", kind, demand))
+            for table in PUBLISHED:
+                if table.weights == weight_tuple and len(table.demand) == layout.dofs:
+                    cases.append(_case(layout, fault, weights, "paper", "paper", np.array(table.demand)))
+    return CaseSet(layouts, tuple(cases))
+
+
+def _case(layout: Layout, fault: str, weights: np.ndarray, name: str, kind: str, demand: np.ndarray) -> Case:
+    return Case(
+        id=f"{layout.name}/{fault}/{name}",
+        layout=layout.name,
+        fault=fault,
+        kind=kind,
+        demand=tuple(float(x) for x in demand),
+        weights=tuple(float(w) for w in weights),
+        linf_optimum=linf_optimum(layout.effectiveness, weights, demand),
+    )

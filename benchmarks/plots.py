@@ -1,0 +1,146 @@
+"""Benchmark figures (PNG through matplotlib's Agg canvas; no pyplot, so no global state and
+no display needed); every function returns the path it wrote.
+
+* :func:`runtime_distribution`: solve time per allocator, log scale.
+* :func:`error_vs_runtime`: magnitude error against solve time, one point per (allocator, case).
+* :func:`attainable_slice`: a plane through the demand space (for Odin, tau_N = 0) with the boundary
+  of the attainable set, ||T*||_inf = 1 (Eq. 21), and where each allocator lands for demands beyond it.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+import allocators
+from benchmarks.cases import linf_optimum
+
+PathLike = str | os.PathLike[str]
+#: Axis labels of Odin's normalised demand (Eq. 12): surge force, sway force, yaw moment.
+ODIN_DOFS: tuple[str, ...] = ("tau_X", "tau_Y", "tau_N")
+
+
+def _figure(width: float, height: float) -> tuple[Figure, Axes]:
+    figure = Figure(figsize=(width, height))
+    FigureCanvasAgg(figure)
+    return figure, figure.subplots()
+
+
+def _save(figure: Figure, path: PathLike) -> Path:
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(target, dpi=120, bbox_inches="tight")
+    return target
+
+
+def _ran(results: pd.DataFrame) -> pd.DataFrame:
+    return results[results["error"] == ""]
+
+
+def runtime_distribution(results: pd.DataFrame, path: PathLike) -> Path:
+    """Box plot of ``solve_time`` [us] per allocator that ran, log scale."""
+    ran = _ran(results)
+    names = list(dict.fromkeys(ran["allocator"]))
+    figure, axes = _figure(max(4.0, 0.9 * len(names) + 2.0), 4.0)
+    axes.boxplot([1e6 * ran.loc[ran["allocator"] == name, "solve_time"] for name in names], showfliers=True)
+    axes.set_xticks(range(1, len(names) + 1), names, rotation=30, ha="right")
+    axes.set_yscale("log")
+    axes.set_ylabel("solve time per call [us]")
+    axes.set_title("Runtime distribution")
+    axes.grid(True, axis="y", which="both", alpha=0.3)
+    return _save(figure, path)
+
+
+def error_vs_runtime(results: pd.DataFrame, path: PathLike) -> Path:
+    """Scatter of magnitude error |tau - achieved| / |tau| against solve time, coloured by allocator."""
+    ran = _ran(results)
+    figure, axes = _figure(6.5, 4.5)
+    for name, rows in ran.groupby("allocator", sort=False):
+        axes.scatter(1e6 * rows["solve_time"], rows["magnitude_error"], s=8, alpha=0.5, label=str(name))
+    axes.set_xscale("log")
+    axes.set_yscale("symlog", linthresh=1e-6)
+    axes.set_ylim(bottom=0.0)
+    axes.set_xlabel("solve time per call [us]")
+    axes.set_ylabel("magnitude error |tau - achieved| / |tau|")
+    axes.set_title("Error vs runtime")
+    axes.legend(fontsize="small", markerscale=2)
+    axes.grid(True, alpha=0.3)
+    return _save(figure, path)
+
+
+def attainable_slice(
+    allocator_names: Sequence[str],
+    path: PathLike,
+    *,
+    weights: Sequence[float],
+    effectiveness: np.ndarray | None = None,
+    plane: tuple[int, int] = (0, 1),
+    demands: int = 8,
+    beyond: float = 1.2,
+    labels: Sequence[str] = ODIN_DOFS,
+) -> Path:
+    """The slice of demand space spanned by DOFs ``plane`` (the others 0) under ``weights``.
+
+    The attainable set is {tau : t*(tau) <= 1} and t* is positively homogeneous, so along a unit
+    direction u its boundary lies at radius 1 / t*(u): the curve is exact, no contouring needed. The
+    ``demands`` test demands sit ``beyond`` times outside it; each allocator's achieved tau is drawn
+    projected onto the plane (an allocator that turns the direction also leaves the plane). Allocators
+    that cannot be built are left out.
+    """
+    b = allocators.ODIN_EFFECTIVENESS if effectiveness is None else np.asarray(effectiveness, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    i, j = plane
+
+    def in_plane(angle: np.ndarray) -> np.ndarray:
+        points = np.zeros((angle.size, b.shape[0]))
+        points[:, i], points[:, j] = np.cos(angle), np.sin(angle)
+        return points
+
+    circle = in_plane(np.linspace(0.0, 2.0 * np.pi, 361))
+    boundary = circle / np.array([linf_optimum(b, w, u) for u in circle])[:, None]
+    tests = in_plane(np.linspace(0.0, 2.0 * np.pi, demands, endpoint=False) + np.pi / demands)
+    tests *= beyond / np.array([linf_optimum(b, w, u) for u in tests])[:, None]
+
+    figure, axes = _figure(6.0, 6.0)
+    axes.fill(boundary[:, i], boundary[:, j], color="0.92", zorder=0)
+    axes.plot(boundary[:, i], boundary[:, j], color="k", lw=1.5, label="||T*||_inf = 1 (linf)")
+    axes.scatter(tests[:, i], tests[:, j], marker="x", color="k", s=40, label=f"demand ({beyond:g}x beyond)")
+    markers = "osD^v<>ph*"
+    for number, name in enumerate(allocator_names):
+        try:
+            batch = allocators.create(name, b).allocate_many(tests, w)
+        except (ImportError, allocators.AllocationInputError):
+            continue
+        axes.scatter(
+            batch.achieved[:, i],
+            batch.achieved[:, j],
+            marker=markers[number % len(markers)],
+            s=30,
+            label=name,
+        )
+    fault = " ".join(f"{x:g}" for x in w)
+    axes.set_title(f"Attainable set, slice {labels[i]}-{labels[j]}, W = diag({fault})")
+    axes.set_xlabel(labels[i])
+    axes.set_ylabel(labels[j])
+    axes.set_aspect("equal")
+    axes.grid(True, alpha=0.3)
+    axes.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    return _save(figure, path)
+
+
+def plot_all(results: pd.DataFrame, folder: PathLike, *, slice_weights: Sequence[float]) -> list[Path]:
+    """The three figures of a sweep on Odin into ``folder``; the slice uses ``slice_weights``."""
+    target = Path(folder)
+    names = list(dict.fromkeys(_ran(results)["allocator"]))
+    return [
+        runtime_distribution(results, target / "runtime.png"),
+        error_vs_runtime(results, target / "error_vs_runtime.png"),
+        attainable_slice(names, target / "attainable_slice.png", weights=slice_weights),
+    ]

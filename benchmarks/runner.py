@@ -1,0 +1,281 @@
+"""Run allocators over a case set: one row per (allocator, case), on all cores or a Dask cluster.
+
+The work is cut into chunks, one per (allocator, layout, fault), so a worker builds its allocator once
+and solves every demand of that chunk with it, the way a vehicle would between two fault changes. A
+failing allocator or case never stops the sweep: its rows carry the exception in ``error``. With a
+``results_dir`` each finished chunk is written at once to ``results_dir/chunks/<key>.csv``; a rerun with
+``resume=True`` reads the chunks already there instead of computing them. A chunk's key hashes its
+allocator options and cases, so a changed case set is never mistaken for a finished one.
+
+Recorded per row: ``thrust``, ``achieved`` = B W T (Eq. 16), ``residual`` = max_j |tau_j - achieved_j|,
+``magnitude_error`` = |tau - achieved| / |tau|, ``direction_error_deg`` (the angle between tau and
+achieved, undefined where either is zero), ``thrust_linf`` and ``thrust_l2``, ``bound_violation`` =
+max(0, ||T||_inf - 1), the allocator's ``feasible`` and ``status``, ``solve_time`` [s] of one
+``allocate`` call, and from the case its ``linf_optimum`` t* and whether it is ``attainable`` (t* <= 1).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import multiprocessing
+import os
+import re
+from collections.abc import Iterator, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+import allocators
+from allocators.base import Allocation
+from allocators.errors import SolverUnavailableError
+from benchmarks.cases import Case, CaseSet, Layout
+
+IDENTITY: tuple[str, ...] = ("allocator", "case_id", "layout", "fault", "kind", "attainable", "linf_optimum")
+OUTCOME: tuple[str, ...] = ("feasible", "status", "error")
+MEASUREMENTS: tuple[str, ...] = (
+    "solve_time",
+    "residual",
+    "magnitude_error",
+    "direction_error_deg",
+    "thrust_linf",
+    "thrust_l2",
+    "bound_violation",
+)
+#: The columns of every result row, in order; the vector columns (demand_1 .. achieved_k) follow them.
+COLUMNS: tuple[str, ...] = IDENTITY + OUTCOME + MEASUREMENTS
+VECTORS: tuple[str, ...] = ("demand", "weights", "thrust", "achieved")
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """One allocator on every case of one (layout, fault): the unit of work and of resumption."""
+
+    allocator: str
+    layout: Layout
+    fault: str
+    cases: tuple[Case, ...]
+    options: tuple[tuple[str, Any], ...] = ()
+    warmup: bool = True
+
+    @property
+    def key(self) -> str:
+        """A file-safe name that changes whenever the allocator, its options or the cases change."""
+        content = repr((self.allocator, self.options, self.layout.effectiveness.tolist(), self.cases))
+        digest = hashlib.sha1(content.encode()).hexdigest()[:12]
+        return re.sub(
+            r"[^A-Za-z0-9._-]", "_", f"{self.allocator}--{self.layout.name}--{self.fault}--{digest}"
+        )
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A finished sweep: all rows, and which chunks were computed now or read back from disk."""
+
+    results: pd.DataFrame
+    computed: tuple[str, ...]
+    reused: tuple[str, ...]
+
+
+def measure(case: Case, allocation: Allocation) -> dict[str, Any]:
+    """The result row of one allocation (see the module docstring for the definitions)."""
+    tau, achieved, thrust = allocation.demand, allocation.achieved, allocation.thrust
+    size, reach = float(np.linalg.norm(tau)), float(np.linalg.norm(achieved))
+    miss = float(np.linalg.norm(tau - achieved))
+    if size > 0.0 and reach > 0.0:  # Kahan's angle formula: accurate for tiny angles too
+        u, v = tau / size, achieved / reach
+        direction = float(np.degrees(2.0 * np.arctan2(np.linalg.norm(u - v), np.linalg.norm(u + v))))
+    else:
+        direction = np.nan
+    linf = float(np.max(np.abs(thrust), initial=0.0))
+    row = _identity(allocation.method, case)
+    row.update(
+        feasible=allocation.feasible,
+        status=allocation.status,
+        error="",
+        solve_time=allocation.solve_time,
+        residual=float(np.max(np.abs(tau - achieved), initial=0.0)),
+        magnitude_error=miss / size if size > 0.0 else miss,
+        direction_error_deg=direction,
+        thrust_linf=linf,
+        thrust_l2=float(np.linalg.norm(thrust)),
+        bound_violation=max(0.0, linf - 1.0),
+    )
+    row.update(_vectors(case, thrust, achieved))
+    return row
+
+
+def failure(allocator: str, case: Case, exc: BaseException) -> dict[str, Any]:
+    """The row of a case that raised: its identity, the exception text, no measurements."""
+    row = _identity(allocator, case)
+    row.update(feasible=False, status="", error=f"{type(exc).__name__}: {exc}")
+    row.update(dict.fromkeys(MEASUREMENTS, np.nan))
+    nan_thrust, nan_achieved = np.full(len(case.weights), np.nan), np.full(len(case.demand), np.nan)
+    row.update(_vectors(case, nan_thrust, nan_achieved))
+    return row
+
+
+def _identity(allocator: str, case: Case) -> dict[str, Any]:
+    return {
+        "allocator": allocator,
+        "case_id": case.id,
+        "layout": case.layout,
+        "fault": case.fault,
+        "kind": case.kind,
+        "attainable": case.attainable,
+        "linf_optimum": case.linf_optimum,
+    }
+
+
+def _vectors(case: Case, thrust: np.ndarray, achieved: np.ndarray) -> dict[str, float]:
+    values = {"demand": case.demand, "weights": case.weights, "thrust": thrust, "achieved": achieved}
+    return {f"{name}_{j + 1}": float(x) for name, vector in values.items() for j, x in enumerate(vector)}
+
+
+def run_chunk(chunk: Chunk) -> pd.DataFrame:
+    """Build the allocator once, then allocate every case; failures become rows, never exceptions.
+
+    With ``warmup`` one untimed call precedes the timed ones, so ``solve_time`` is the steady-state cost
+    (caches such as linf's per-fault plan are then warm, as in a running controller).
+    """
+    try:
+        allocator = allocators.create(chunk.allocator, chunk.layout.effectiveness, **dict(chunk.options))
+    except Exception as exc:  # an allocator that cannot be built fails its chunk, not the sweep
+        return conform(pd.DataFrame([failure(chunk.allocator, case, exc) for case in chunk.cases]))
+    if chunk.warmup and chunk.cases:
+        with contextlib.suppress(Exception):  # the timed call below records the same failure
+            allocator.allocate(chunk.cases[0].demand, chunk.cases[0].weights)
+    rows = []
+    for case in chunk.cases:
+        try:
+            rows.append(measure(case, allocator.allocate(case.demand, case.weights)))
+        except Exception as exc:
+            rows.append(failure(chunk.allocator, case, exc))
+    return conform(pd.DataFrame(rows))
+
+
+def conform(frame: pd.DataFrame) -> pd.DataFrame:
+    """The canonical column order and dtypes, identical for fresh rows and rows read back from CSV."""
+    frame = frame.copy()
+    frame[["status", "error"]] = frame[["status", "error"]].fillna("").astype(str)
+    frame[["attainable", "feasible"]] = frame[["attainable", "feasible"]].astype(bool)
+    vectors = sorted(
+        (column for column in frame.columns if column not in COLUMNS),
+        key=lambda column: (VECTORS.index(column.rsplit("_", 1)[0]), int(column.rsplit("_", 1)[1])),
+    )
+    return frame[[*COLUMNS, *vectors]]
+
+
+def chunks_for(
+    cases: CaseSet,
+    allocator_names: Sequence[str],
+    options: Mapping[str, Mapping[str, Any]] | None = None,
+    warmup: bool = True,
+) -> list[Chunk]:
+    """Every (allocator, layout, fault) chunk, allocators outermost."""
+    options = options or {}
+    return [
+        Chunk(name, cases.layout(layout), fault, group, tuple(sorted(options.get(name, {}).items())), warmup)
+        for name in allocator_names
+        for (layout, fault), group in cases.groups().items()
+    ]
+
+
+def run(
+    cases: CaseSet,
+    allocator_names: Sequence[str] | None = None,
+    *,
+    options: Mapping[str, Mapping[str, Any]] | None = None,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    results_dir: str | os.PathLike[str] | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    warmup: bool = True,
+) -> Sweep:
+    """Run ``allocator_names`` (default: every registered one) over ``cases``.
+
+    ``jobs`` worker processes (default: all cores; 1 runs in this process) or, with ``scheduler`` a Dask
+    distributed address such as ``"tcp://host:8786"``, that cluster's workers. ``options`` maps an
+    allocator name to the options it is created with.
+    """
+    names = list(allocators.names() if allocator_names is None else allocator_names)
+    chunks = chunks_for(cases, names, options, warmup)
+    folder = None if results_dir is None else Path(results_dir) / "chunks"
+    if resume and folder is None:
+        raise ValueError("resume=True needs a results_dir to resume from")
+    if folder is not None:
+        folder.mkdir(parents=True, exist_ok=True)
+    frames: dict[str, pd.DataFrame] = {}
+    if resume and folder is not None:
+        for chunk in chunks:
+            path = folder / f"{chunk.key}.csv"
+            if path.exists():
+                frames[chunk.key] = read_chunk(path)
+    reused = tuple(frames)
+    todo = [chunk for chunk in chunks if chunk.key not in frames]
+    with tqdm(total=sum(len(c.cases) for c in chunks), unit="case", disable=not progress) as bar:
+        bar.update(sum(len(frames[key]) for key in reused))
+        for chunk, frame in _execute(todo, jobs, scheduler):
+            if folder is not None:
+                _write_atomically(frame, folder / f"{chunk.key}.csv")
+            frames[chunk.key] = frame
+            bar.update(len(chunk.cases))
+    ordered = [frames[chunk.key] for chunk in chunks] or [pd.DataFrame(columns=list(COLUMNS))]
+    return Sweep(
+        results=conform(pd.concat(ordered, ignore_index=True)),
+        computed=tuple(chunk.key for chunk in todo),
+        reused=reused,
+    )
+
+
+def read_chunk(path: Path) -> pd.DataFrame:
+    """A chunk written by :func:`run`, with the dtypes of a fresh one."""
+    return conform(pd.read_csv(path, float_precision="round_trip"))
+
+
+def _write_atomically(frame: pd.DataFrame, path: Path) -> None:
+    """Write to a temporary name, then rename: an interrupted sweep never leaves half a chunk."""
+    partial = path.with_suffix(".csv.partial")
+    frame.to_csv(partial, index=False)
+    os.replace(partial, path)
+
+
+def _execute(
+    chunks: list[Chunk], jobs: int | None, scheduler: str | None
+) -> Iterator[tuple[Chunk, pd.DataFrame]]:
+    """Chunks and their results as they finish, on Dask, a process pool, or in this process."""
+    if scheduler is not None:
+        yield from _on_dask(chunks, scheduler)
+        return
+    workers = min(jobs or os.cpu_count() or 1, len(chunks))
+    if workers <= 1:
+        for chunk in chunks:
+            yield chunk, run_chunk(chunk)
+        return
+    # forkserver: workers start clean, without the threads (tqdm, BLAS) a fork would copy mid-flight
+    context = multiprocessing.get_context("forkserver")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = {pool.submit(run_chunk, chunk): chunk for chunk in chunks}
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+
+
+def _on_dask(chunks: list[Chunk], address: str) -> Iterator[tuple[Chunk, pd.DataFrame]]:
+    try:
+        from distributed import Client
+        from distributed import as_completed as dask_completed
+    except ImportError as exc:
+        raise SolverUnavailableError(
+            "a Dask scheduler needs the optional 'dask' extra: pip install 'auv-allocation[dask]'"
+        ) from exc
+    with Client(address) as client:
+        futures = client.map(run_chunk, chunks, pure=False)
+        chunk_of = {future.key: chunk for future, chunk in zip(futures, chunks, strict=True)}
+        for future in dask_completed(futures):
+            yield chunk_of[future.key], future.result()
