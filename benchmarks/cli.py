@@ -15,7 +15,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -41,27 +41,29 @@ class UsageError(ValueError):
 class _Parser(argparse.ArgumentParser):
     """An argparse parser that raises instead of printing usage and exiting."""
 
-    def error(self, message: str) -> None:  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         raise UsageError(f"{self.prog}: {message}")
+
+
+Run = Callable[[argparse.Namespace], int]
+Arguments = Callable[[argparse.ArgumentParser], None]
 
 
 @dataclass(frozen=True)
 class Subcommand:
     name: str
     help: str
-    run: Callable[[argparse.Namespace], int]
-    arguments: Callable[[argparse.ArgumentParser], None]
+    run: Run
+    arguments: Arguments
 
 
 SUBCOMMANDS: dict[str, Subcommand] = {}
 
 
-def subcommand(
-    name: str, help: str, arguments: Callable[[argparse.ArgumentParser], None] = lambda parser: None
-) -> Callable[[Callable[[argparse.Namespace], int]], Callable[[argparse.Namespace], int]]:
+def subcommand(name: str, help: str, arguments: Arguments = lambda parser: None) -> Callable[[Run], Run]:
     """Register ``run`` as ``auv-alloc <name>``; ``arguments`` adds its options to its parser."""
 
-    def register(run: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+    def register(run: Run) -> Run:
         SUBCOMMANDS[name] = Subcommand(name, help, run, arguments)
         return run
 

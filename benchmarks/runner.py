@@ -204,19 +204,16 @@ def run(
     distributed address such as ``"tcp://host:8786"``, that cluster's workers. ``options`` maps an
     allocator name to the options it is created with.
     """
-    names = list(allocators.names() if allocator_names is None else allocator_names)
+    names = list(dict.fromkeys(allocators.names() if allocator_names is None else allocator_names))
     chunks = chunks_for(cases, names, options, warmup)
-    folder = None if results_dir is None else Path(results_dir) / "chunks"
-    if resume and folder is None:
+    if resume and results_dir is None:
         raise ValueError("resume=True needs a results_dir to resume from")
+    folder = None if results_dir is None else Path(results_dir) / "chunks"
+    frames: dict[str, pd.DataFrame] = {}
     if folder is not None:
         folder.mkdir(parents=True, exist_ok=True)
-    frames: dict[str, pd.DataFrame] = {}
-    if resume and folder is not None:
-        for chunk in chunks:
-            path = folder / f"{chunk.key}.csv"
-            if path.exists():
-                frames[chunk.key] = read_chunk(path)
+        done = [chunk for chunk in chunks if resume and (folder / f"{chunk.key}.csv").exists()]
+        frames.update((chunk.key, read_chunk(folder / f"{chunk.key}.csv")) for chunk in done)
     reused = tuple(frames)
     todo = [chunk for chunk in chunks if chunk.key not in frames]
     with tqdm(total=sum(len(c.cases) for c in chunks), unit="case", disable=not progress) as bar:
@@ -236,7 +233,7 @@ def run(
 
 def read_chunk(path: Path) -> pd.DataFrame:
     """A chunk written by :func:`run`, with the dtypes of a fresh one."""
-    return conform(pd.read_csv(path, float_precision="round_trip"))
+    return conform(pd.read_csv(path, dtype={"status": str, "error": str}))
 
 
 def _write_atomically(frame: pd.DataFrame, path: Path) -> None:
@@ -260,10 +257,13 @@ def _execute(
         return
     # forkserver: workers start clean, without the threads (tqdm, BLAS) a fork would copy mid-flight
     context = multiprocessing.get_context("forkserver")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    try:
         futures = {pool.submit(run_chunk, chunk): chunk for chunk in chunks}
         for future in as_completed(futures):
             yield futures[future], future.result()
+    finally:  # on an interrupt, drop the chunks not started yet instead of finishing them all
+        pool.shutdown(cancel_futures=True)
 
 
 def _on_dask(chunks: list[Chunk], address: str) -> Iterator[tuple[Chunk, pd.DataFrame]]:

@@ -1,0 +1,141 @@
+"""``auv-alloc``: run in-process through ``benchmarks.cli.main``."""
+
+from __future__ import annotations
+
+import argparse
+
+import pandas as pd
+import pytest
+
+import allocators
+from benchmarks import cli
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    code = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_list_names_every_registered_allocator(capsys):
+    code, out, _ = run(capsys, "list")
+    assert code == 0
+    assert [line.split()[0] for line in out.splitlines()] == allocators.names()
+
+
+def test_allocate_prints_linf_s_table_1_answer(capsys):
+    code, out, _ = run(
+        capsys, "allocate", "--demand", "0.41", "0.35", "0.27", "--weights", "0.5", "1", "1", "1"
+    )
+    fields = dict(line.split(maxsplit=1) for line in out.splitlines())
+    assert code == 0
+    assert fields["thrust"] == "[0.826667 0.693333 0.533333 -0.826667]"  # Table 1, QPSO column
+    assert fields["achieved"] == "[0.41 0.35 0.27]"
+    assert fields["feasible"] == "True" and fields["status"] == "optimal"
+    assert fields["time"].endswith(" us")
+
+
+def test_allocate_passes_options_to_the_allocator(capsys):
+    argv = ["allocate", "--demand", "0.41", "0.35", "0.27", "--weights", "0.5", "1", "1", "1"]
+    code, out, _ = run(capsys, *argv, "--allocator", "truncate", "--option", "saturation=scale")
+    fields = dict(line.split(maxsplit=1) for line in out.splitlines())
+    assert code == 0 and fields["status"] == "scaled"
+    assert fields["thrust"] == "[0.214286 0.357143 0.214286 -1]"  # Table 1, scaling column
+
+
+def test_allocate_reads_a_user_effectiveness_matrix(capsys, tmp_path):
+    matrix = tmp_path / "two.csv"
+    matrix.write_text("1,1,0\n0,0,1\n")
+    code, out, _ = run(capsys, "allocate", "--demand", "0.5", "0.25", "--effectiveness", str(matrix))
+    fields = dict(line.split(maxsplit=1) for line in out.splitlines())
+    assert code == 0 and fields["thrust"] == "[0.25 0.25 0.25]"
+
+
+def test_tables_prints_the_papers_numbers_next_to_ours_and_writes_csv(capsys, tmp_path):
+    code, out, _ = run(capsys, "tables", "--out", str(tmp_path))
+    assert code == 0
+    assert "Table 1: tau = [0.41 0.35 0.27], W = diag(0.5 1 1 1)" in out
+    assert "Table 2: tau = [0.4 0.3 0.2], W = diag(1 0.75 0.5 1)" in out
+    for published in ("[0.2143 0.3571 0.2143 -1]", "[0.3836 0.2836 0.1836]", "[-0.0617 0.4182 0.252 -1]"):
+        assert out.count(published) == 2  # the paper's column and ours, side by side
+    linf_rows = [line for line in out.splitlines() if "| linf " in line and "| T " in line]
+    assert len(linf_rows) == 2 and linf_rows[0].count("[0.8267 0.6933 0.5333 -0.8267]") == 2
+    csv = pd.read_csv(tmp_path / "paper_tables.csv")
+    assert len(csv) == 16 and set(csv["table"]) == {"Table 1", "Table 2"}
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["allocate", "--demand", "0.41", "0.35"], "demand must have shape (3,)"),
+        (
+            ["allocate", "--demand", "0.4", "0.3", "0.2", "--weights", "1.5", "1", "1", "1"],
+            "weights must lie in [0, 1]",
+        ),
+        (["allocate", "--demand", "0.4", "0.3", "0.2", "--allocator", "nope"], "valid names: pinv"),
+        (["allocate", "--demand", "0.4", "0.3", "0.2", "--option", "colour=red"], "does not take the option"),
+        (["allocate", "--demand", "0.4", "0.3", "0.2", "--option", "colour"], "wants key=value"),
+        (["allocate", "--demand", "0.4", "0.3", "0.2", "--effectiveness", "/no/such.csv"], "/no/such.csv"),
+        (["allocate"], "required: --demand"),
+        (["allocate", "--demand", "x"], "invalid float value"),
+        (["frobnicate"], "invalid choice"),
+        (["bench", "--allocators", "nope", "--out", "/tmp/unused"], "unknown allocator 'nope'"),
+        (["bench", "--cases", "nowhere/*", "--out", "/tmp/unused"], "no case id matches"),
+    ],
+)
+def test_bad_input_is_one_line_on_stderr_with_a_nonzero_exit_code(capsys, argv, message):
+    code, out, err = run(capsys, *argv)
+    assert code != 0
+    assert out == ""
+    assert len(err.strip().splitlines()) == 1 and message in err
+    assert "Traceback" not in err
+
+
+def test_debug_shows_the_exception_instead(capsys):
+    with pytest.raises(allocators.ShapeError):
+        cli.main(["allocate", "--demand", "0.41", "0.35", "--debug"])
+
+
+def test_bench_writes_results_summary_and_plots_and_resumes(capsys, tmp_path):
+    argv = [
+        "bench",
+        "--allocators",
+        "linf",
+        "truncate",
+        "--cases",
+        "odin/table-1/*",
+        "--jobs",
+        "1",
+        "--out",
+        str(tmp_path),
+    ]
+    code, out, _ = run(capsys, *argv)
+    assert code == 0 and "2 chunks computed, 0 reused" in out
+    for name in ("results.csv", "summary.csv", "summary_by_kind.csv", "summary.md"):
+        assert (tmp_path / name).is_file()
+    assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == [
+        "attainable_slice.png",
+        "error_vs_runtime.png",
+        "runtime.png",
+    ]
+    summary = pd.read_csv(tmp_path / "summary.csv").set_index("allocator")
+    assert summary.loc["linf", "success_rate"] == 1.0 and summary.loc["truncate", "success_rate"] < 1.0
+    assert (tmp_path / "summary.md").read_text().startswith("| allocator")
+
+    code, out, _ = run(capsys, *argv, "--resume", "--no-plots")
+    assert code == 0 and "0 chunks computed, 2 reused" in out
+
+
+def test_a_new_subcommand_is_one_registered_function(capsys, monkeypatch):
+    monkeypatch.setattr(cli, "SUBCOMMANDS", dict(cli.SUBCOMMANDS))
+
+    def arguments(parser: argparse.ArgumentParser) -> None:
+        parser.add_argument("--times", type=int, default=1)
+
+    @cli.subcommand("echo", "print hello", arguments)
+    def echo(args: argparse.Namespace) -> int:
+        print("hello " * args.times)
+        return 0
+
+    code, out, _ = run(capsys, "echo", "--times", "2")
+    assert code == 0 and out.split() == ["hello", "hello"]
