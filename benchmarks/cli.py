@@ -249,6 +249,11 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"auv-alloc {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print(f"auv-alloc {args.command}: interrupted (bench: --resume continues)", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
