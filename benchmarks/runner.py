@@ -201,8 +201,8 @@ def run(
     """Run ``allocator_names`` (default: every registered one) over ``cases``.
 
     ``jobs`` worker processes (default: all cores; 1 runs in this process) or, with ``scheduler`` a Dask
-    distributed address such as ``"tcp://host:8786"``, that cluster's workers. ``options`` maps an
-    allocator name to the options it is created with.
+    distributed address such as ``"tcp://host:8786"``, that cluster's workers (which must be able to
+    import this package). ``options`` maps an allocator name to the options it is created with.
     """
     names = list(dict.fromkeys(allocators.names() if allocator_names is None else allocator_names))
     chunks = chunks_for(cases, names, options, warmup)
