@@ -22,6 +22,7 @@ from typing import Literal
 import numpy as np
 
 from allocators.base import Allocator, BatchSolution, Solution
+from allocators.cache import WeightCache
 from allocators.errors import OptionError
 
 Base = Literal["pinv", "wpinv", "eq17"]
@@ -72,7 +73,7 @@ def _check_saturation(saturation: str) -> None:
 class PseudoInverse(Allocator):
     """``pinv``, ``wpinv``, ``wpinv-eq17``, ``truncate``, ``scale``: a linear map, then saturation.
 
-    The map is precomputed for the healthy weights and recomputed only when the weights change; batches
+    The map is built once per weight vector (an LRU, see ``allocators.cache``); batches
     group rows by their weight vector, so the work is one matrix product per distinct weight pattern.
     """
 
@@ -92,11 +93,12 @@ class PseudoInverse(Allocator):
         _check_saturation(saturation)
         self.base: Base = base
         self.saturation: Saturation = saturation
+        self._maps = WeightCache(lambda w: thrust_map(self.effectiveness, w, self.base))
 
     def raw_thrust(self, demand: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
         """The pseudo-inverse solution before saturation (e.g. Table 1's T_4 = -1.12)."""
         w = np.ones(self.thrusters) if weights is None else np.asarray(weights, dtype=float)
-        return thrust_map(self.effectiveness, w, self.base) @ np.asarray(demand, dtype=float)
+        return self._maps(w) @ np.asarray(demand, dtype=float)
 
     def _solve(self, demand: np.ndarray, weights: np.ndarray) -> Solution:
         thrust, status = saturate(self.raw_thrust(demand, weights), self.saturation)
