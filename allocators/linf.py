@@ -24,6 +24,7 @@ on the range of A (the controllable part); status ``rank-deficient``; the rest i
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import clarabel
@@ -62,25 +63,36 @@ def breakpoint_linf(particular: np.ndarray, null: np.ndarray) -> np.ndarray:
     return p + s[..., None] * n
 
 
+def linf_lp_constraints(rows: np.ndarray) -> sparse.csc_matrix:
+    """The constraints of  min t  s.t.  R T = rhs, T_i - t <= 0, -T_i - t <= 0  over x = [T; t].
+
+    ``rows`` is R (r x n, full row rank, e.g. U_r^T B W). The result C ((r + 2n) x (n + 1)) reads
+    C x = rhs on its first r rows and C x <= 0 on the other 2n: Clarabel's A x + s = b with b = [rhs; 0],
+    s in {0}^r x R+^2n, or any solver's lb <= C x <= ub.
+    """
+    r, n = rows.shape
+    eye = sparse.identity(n, format="csc")
+    column = sparse.csc_matrix(-np.ones((n, 1)))
+    return sparse.vstack(
+        [
+            sparse.hstack([sparse.csc_matrix(rows), sparse.csc_matrix((r, 1))]),
+            sparse.hstack([eye, column]),
+            sparse.hstack([-eye, column]),
+        ],
+        format="csc",
+    )
+
+
 @dataclass
 class _LinfLP:
-    """min t s.t. U_r^T A T = U_r^T tau, T_i - t <= 0, -T_i - t <= 0, in Clarabel's form A x + s = b."""
+    """The LP of :func:`linf_lp_constraints` solved by Clarabel, kept and re-solved with ``update(b=...)``."""
 
     rows: np.ndarray  # r x n, full row rank
     solver: clarabel.DefaultSolver = field(init=False)
 
     def __post_init__(self) -> None:
         r, n = self.rows.shape
-        eye = sparse.identity(n, format="csc")
-        column = sparse.csc_matrix(-np.ones((n, 1)))
-        a = sparse.vstack(
-            [
-                sparse.hstack([sparse.csc_matrix(self.rows), sparse.csc_matrix((r, 1))]),
-                sparse.hstack([eye, column]),
-                sparse.hstack([-eye, column]),
-            ],
-            format="csc",
-        )
+        a = linf_lp_constraints(self.rows)
         settings = clarabel.DefaultSettings()
         settings.verbose = False
         settings.presolve_enable = False
@@ -99,6 +111,10 @@ class _LinfLP:
         if status not in ("Solved", "AlmostSolved"):
             return None, status, int(result.iterations)
         return np.asarray(result.x[:-1]), status, int(result.iterations)
+
+
+#: A min-l-inf solver for one plan: (plan, controllable demand) -> (live thrust, status, iterations).
+Minimiser = Callable[["LinfPlan", np.ndarray], tuple[np.ndarray, str, int]]
 
 
 @dataclass
@@ -125,12 +141,29 @@ class LinfPlan:
     def rank_deficient(self) -> bool:
         return self.range_basis.shape[1] < self.effective.shape[0]
 
-    def solve(self, demand: np.ndarray) -> Solution:
+    @property
+    def rows(self) -> np.ndarray:
+        """U_r^T A (r x n_alive): the equality rows of the LP, of full row rank even when A is not."""
+        return self.range_basis.T @ self.effective
+
+    def controllable(self, demand: np.ndarray) -> np.ndarray:
+        """The demand projected on range(A), U_r U_r^T tau: what the live thrusters can deliver at all."""
+        return self.range_basis @ (self.range_basis.T @ demand) if self.rank_deficient else demand
+
+    def refine(self, live: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """A solver's answer moved back onto A T = tau by the least-norm correction A^+ (tau - A T)."""
+        return live + self.pinv @ (tau - self.effective @ live)
+
+    def solve(self, demand: np.ndarray, minimise: Minimiser | None = None) -> Solution:
+        """Project, minimise (:meth:`minimise` unless a backend's ``minimise`` is given), keep the direction.
+
+        Dead thrusters get 0; outside the attainable set the minimiser's T* is divided by t* = ||T*||_inf
+        (``direction-preserved``); a rank-deficient A is reported as such.
+        """
         thrusters = self.alive.size
         if self.range_basis.shape[1] == 0:
             return Solution(np.zeros(thrusters), "rank-deficient: no thrust available")
-        tau = self.range_basis @ (self.range_basis.T @ demand) if self.rank_deficient else demand
-        live, status, iterations = self._minimise(tau)
+        live, status, iterations = (minimise or LinfPlan.minimise)(self, self.controllable(demand))
         norm = np.max(np.abs(live), initial=0.0)
         if norm > 1.0:
             live = live / norm
@@ -141,7 +174,8 @@ class LinfPlan:
         thrust[self.alive] = live
         return Solution(thrust, status, iterations)
 
-    def _minimise(self, tau: np.ndarray) -> tuple[np.ndarray, str, int]:
+    def minimise(self, tau: np.ndarray) -> tuple[np.ndarray, str, int]:
+        """argmin ||T||_inf s.t. A T = tau over the live thrusters, tau in range(A); not yet bounded."""
         particular = self.pinv @ tau
         dimension = self.null.shape[1]
         if dimension == 0:
@@ -149,12 +183,22 @@ class LinfPlan:
         if dimension == 1:
             return breakpoint_linf(particular, self.null[:, 0]), "optimal", 0
         if self._lp is None:
-            self._lp = _LinfLP(self.range_basis.T @ self.effective)
+            self._lp = _LinfLP(self.rows)
         live, lp_status, iterations = self._lp.solve(self.range_basis.T @ tau)
         if live is None:  # keep the minimum-norm solution, scaled by solve(): feasible in any case
             return particular, f"clarabel {lp_status}; fell back to the pseudo-inverse", iterations
-        live = live + self.pinv @ (tau - self.effective @ live)  # back onto A T = tau exactly
-        return live, "optimal", iterations
+        return self.refine(live, tau), "optimal", iterations
+
+    def fallback(self, tau: np.ndarray, failure: str) -> tuple[np.ndarray, str, int]:
+        """:meth:`minimise` standing in for a backend that failed: status "<failure>; fell back to linf"."""
+        live, status, iterations = self.minimise(tau)
+        suffix = "" if status == "optimal" else f" ({status})"
+        return live, f"{failure}; fell back to linf{suffix}", iterations
+
+
+def linf_fallback(plan: LinfPlan, demand: np.ndarray, failure: str) -> Solution:
+    """The whole ``linf`` answer for a solver that failed (e.g. a QP backend), reported as a fallback."""
+    return plan.solve(demand, lambda same, tau: same.fallback(tau, failure))
 
 
 def exact_linf(effectiveness: np.ndarray, weights: np.ndarray, demand: np.ndarray) -> Solution:
