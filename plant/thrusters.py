@@ -58,3 +58,16 @@ def normalise(thrust_matrix: np.ndarray) -> np.ndarray:
 def odin_effectiveness(arm: float = ODIN_ARM) -> np.ndarray:
     """Odin's normalised B_bar of Eq. 12, built from the geometry of Eq. 10."""
     return normalise(odin_thrust_matrix(arm))
+
+
+def spatial_thrust_matrix(positions: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """B (6 x m) of thrusters at ``positions`` (m, 3) [m] pushing along unit ``directions`` (m, 3).
+
+    Column i is [d_i; r_i x d_i]: force (X, Y, Z) and moment (K, M, N) about the body origin, the
+    spatial counterpart of :func:`planar_thrust_matrix`.
+    """
+    r = np.asarray(positions, dtype=float)
+    d = np.asarray(directions, dtype=float)
+    if r.ndim != 2 or r.shape[1] != 3 or d.shape != r.shape:
+        raise ValueError(f"positions and directions must both have shape (m, 3), got {r.shape} and {d.shape}")
+    return np.vstack([d.T, np.cross(r, d).T])
