@@ -1,0 +1,77 @@
+"""The bounded minimum-2-norm allocation with a slack, shared by ``qp``, ``qp-osqp`` and ``casadi`` (qp):
+
+    minimise ||T||^2 + rho ||sigma||^2   subject to   B W T - sigma = tau,   -1 <= T_i <= 1,
+
+over x = [T; sigma] (m + k). Dead thrusters (w_i = 0) are bounded to T_i = 0. The slack sigma keeps the QP
+feasible for every demand: outside the attainable set it takes the part of tau the thrusters cannot give
+(a weighted least-squares compromise, not the direction-preserving answer of ``linf``).
+
+With a finite rho the slack is never exactly zero. Where no bound is active the solution is the damped
+least-squares T = A^T (A A^T + I / rho)^-1 tau (A = B W), whose residual is A T - tau =
+-(I / rho) (A A^T + I / rho)^-1 tau, about |tau| / (rho sigma_min(A)^2). As rho grows the solution tends to
+the exact min ||T||^2 s.t. B W T = tau, |T_i| <= 1 (Eq. 16's weighted pseudo-inverse when that lies in
+bounds), but the QP grows ill-conditioned where the slack is large. Measured on Odin, a 6 x 3 and an
+8 x 6 layout with random faults:
+
+* rho = 1e6 (the default): attainable demands are missed by up to ~1.3e-5, more than the 1e-6
+  ``tolerance`` that decides ``feasible``, so such allocations report ``feasible`` False; DAQP, OSQP and
+  qpOASES agree to ~1e-8 on unattainable demands.
+* rho = 1e9-1e10: attainable demands are met to ~1e-8-1e-9, but on unattainable ones DAQP returns no
+  solution for 35-45% of them (at 1e10) and OSQP's "solved" answers differ from the others' by up to 0.6
+  in T (at >= 1e8): the min ||T||^2 part is lost next to rho ||sigma||^2.
+
+So pick rho for the use: the default for robustness, ``rho=1e9`` where exactness on attainable demands
+matters more.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from allocators.errors import OptionError
+
+#: The default slack penalty rho (see the module docstring for the trade-off).
+SLACK_PENALTY = 1e6
+
+
+@dataclass(frozen=True)
+class SlackQP:
+    """The QP's data for one effectiveness matrix B (k x m); the objective is 1/2 x^T H x, H diagonal."""
+
+    effectiveness: np.ndarray
+    rho: float = SLACK_PENALTY
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.rho) and self.rho > 0.0):
+            raise OptionError(f"the slack penalty rho must be a positive finite number, got {self.rho!r}")
+
+    @property
+    def dofs(self) -> int:
+        return self.effectiveness.shape[0]
+
+    @property
+    def thrusters(self) -> int:
+        return self.effectiveness.shape[1]
+
+    @property
+    def hessian_diagonal(self) -> np.ndarray:
+        """diag H = [1 ... 1, rho ... rho]: 1/2 x^T H x is half the objective, the same minimiser."""
+        return np.concatenate([np.ones(self.thrusters), np.full(self.dofs, self.rho)])
+
+    def equality(self, weights: np.ndarray) -> np.ndarray:
+        """[B W, -I] (k x (m + k)): the rows of B W T - sigma = tau."""
+        return np.hstack([self.effectiveness * weights, -np.eye(self.dofs)])
+
+    def bounds(self, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on x: T_i in [-1, 1] for live thrusters, [0, 0] for dead ones; sigma free."""
+        alive = (weights > 0.0).astype(float)
+        free = np.full(self.dofs, np.inf)
+        return np.concatenate([-alive, -free]), np.concatenate([alive, free])
+
+    def thrust(self, x: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """T out of a solver's x, projected on its bounds: solvers meet them only to their tolerance
+        (OSQP ~1e-10, qpOASES too with equal bounds), and a dead thruster must get exactly 0."""
+        alive = (weights > 0.0).astype(float)
+        return np.clip(x[: self.thrusters], -alive, alive)
