@@ -40,26 +40,27 @@ RANK_TOL = 1e-10
 def breakpoint_linf(particular: np.ndarray, null: np.ndarray) -> np.ndarray:
     """argmin over T = p + s n of ||T||_inf, in closed form, vectorised over leading axes.
 
-    ``particular`` is (..., m); ``null`` is (m,) or (..., m), not all zero.
+    ``particular`` is (..., m); ``null`` is (m,) or (..., m), not all zero. Everything that depends on n
+    alone (sizes, the m x m denominators) keeps n's shape, so one null vector for a whole batch costs
+    O(m^2) once; only the crossings are (..., m, m).
     """
     p = np.asarray(particular, dtype=float)
-    n = np.broadcast_to(np.asarray(null, dtype=float), p.shape)
+    n = np.asarray(null, dtype=float)
     size = np.abs(n)
     a = np.sign(n) * p
     active = size > RANK_TOL * np.max(size, axis=-1, keepdims=True)
-    denominator = size[..., :, None] + size[..., None, :]
     valid = active[..., :, None] & active[..., None, :]
-    safe = np.where(valid, denominator, 1.0)
-    crossing = (a[..., :, None] * size[..., None, :] - a[..., None, :] * size[..., :, None]) / safe
-    crossing = np.where(valid, crossing, -np.inf)
+    crossing = a[..., :, None] * size[..., None, :]
+    crossing -= a[..., None, :] * size[..., :, None]
+    crossing /= np.where(valid, size[..., :, None] + size[..., None, :], 1.0)
+    if not valid.all():
+        crossing = np.where(valid, crossing, -np.inf)
     m = p.shape[-1]
-    best = np.argmax(crossing.reshape(*p.shape[:-1], m * m), axis=-1)
-    i, j = np.divmod(best, m)
-    a_i = np.take_along_axis(a, i[..., None], axis=-1)[..., 0]
-    a_j = np.take_along_axis(a, j[..., None], axis=-1)[..., 0]
-    s_i = np.take_along_axis(size, i[..., None], axis=-1)[..., 0]
-    s_j = np.take_along_axis(size, j[..., None], axis=-1)[..., 0]
-    s = -(a_i + a_j) / (s_i + s_j)
+    best = np.argmax(crossing.reshape(*crossing.shape[:-2], m * m), axis=-1)
+    pair = np.stack(np.divmod(best, m), axis=-1)  # (..., 2): the indices i, j of the optimal crossing
+    a_ij = np.take_along_axis(a, pair, axis=-1)
+    s_ij = np.take_along_axis(np.broadcast_to(size, a.shape), pair, axis=-1)
+    s = -(a_ij[..., 0] + a_ij[..., 1]) / (s_ij[..., 0] + s_ij[..., 1])
     return p + s[..., None] * n
 
 
