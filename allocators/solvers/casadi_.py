@@ -4,7 +4,8 @@
   :func:`allocators.linf.linf_lp_constraints`, with ``linf``'s plan around it: projection on range(B W),
   refinement onto B W T = tau, direction preserved outside the attainable set). Plugin ``highs``: a
   simplex method, so the answer is a vertex, exact to round-off (qpOASES also takes LPs but is an
-  active-set QP method; clp, also shipped, returned a wrong optimum on Odin's Table 1 here).
+  active-set QP method; clp, also shipped, returned 1.36 instead of 0.826667 on Table 1 through this
+  interface).
 * ``problem="qp"``: the slack QP of :mod:`allocators.solvers.slack_qp`; plugin ``qpoases``.
 
 The matrices are inputs of a ``conic`` Function, not baked into it, so one Function serves every weight
@@ -104,8 +105,11 @@ class Casadi(Allocator):
                 f"this casadi build has no conic plugin {self.plugin!r}; the PyPI wheel ships highs, "
                 "qpoases, osqp, proxqp, daqp, hpipm, qrqp and cbc (pip install 'casadi>=3.6')"
             )
-        quiet = QUIET.get(self.plugin, {})
-        self.options = {"print_time": False, "error_on_fail": False, **quiet, **(plugin_options or {})}
+        self.options: dict[str, Any] = {"print_time": False, "error_on_fail": False}
+        self.options.update(QUIET.get(self.plugin, {}))
+        for key, value in (plugin_options or {}).items():  # a plugin's own dict (e.g. "highs") is merged
+            merge = isinstance(value, Mapping) and isinstance(self.options.get(key), Mapping)
+            self.options[key] = {**self.options[key], **value} if merge else value
         self._linf = Linf(self.effectiveness)
         self._lps: dict[tuple[int, int], BufferedConic] = {}
         if problem == "qp":

@@ -8,7 +8,7 @@ canonicalisation (rebuilding costs ~3.5x more, solver-facts.md). Everything arou
 its cached :class:`~allocators.linf.LinfPlan` projects a rank-deficient demand on range(B W), moves the
 answer back onto B W T = tau and keeps the direction outside the attainable set (T* / t*,
 ``direction-preserved``). This allocator is the readable, independent statement of the same optimum;
-``linf`` finds it 50-100x faster.
+it costs ~1 ms per call, of which Clarabel's own solve is ~15% (``benchmarks/speed.py``).
 """
 
 from __future__ import annotations

@@ -1,0 +1,152 @@
+"""Speed and accuracy of allocators measured in one run, as ratios to ``linf``.
+
+Absolute times drift by up to ~1.6x on shared machines (solver-facts.md), so the figures that mean
+something are the ratios of one run. ``allocator_speed`` times the public ``allocate`` per call (input
+checks and bookkeeping included: what a controller pays); ``batch_speed`` times ``allocate_many``.
+
+    python -m benchmarks.speed            # Odin, Table 2's fault pattern, prints both tables
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+import allocators
+from allocators.layouts import attainable_demands
+
+#: Labels for option variants of registered allocators: label -> (registry name, options).
+VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    "casadi-qp": ("casadi", {"problem": "qp"}),
+    "qp-osqp-cold": ("qp-osqp", {"warm_start": False}),
+}
+
+
+def build(label: str, effectiveness: np.ndarray | None = None) -> allocators.Allocator:
+    """A registered allocator by name, or one of :data:`VARIANTS` by label."""
+    name, options = VARIANTS.get(label, (label, {}))
+    return allocators.create(name, effectiveness, **options)
+
+
+def _rows(weights: np.ndarray | None, demands: np.ndarray, thrusters: int) -> np.ndarray:
+    w = np.ones(thrusters) if weights is None else np.asarray(weights, dtype=float)
+    return np.broadcast_to(w, (demands.shape[0], thrusters))
+
+
+def allocator_speed(
+    names: Sequence[str],
+    demands: np.ndarray,
+    weights: np.ndarray | None = None,
+    repeat: int = 3,
+    *,
+    effectiveness: np.ndarray | None = None,
+) -> pd.DataFrame:
+    """Per-call time and accuracy of each allocator over the same demands (N, k), one row per name.
+
+    ``weights`` is None (healthy), one (m,) vector or (N, m). Every demand is allocated ``repeat`` times
+    per allocator. Columns: ``median_us`` and ``p95_us``, the wall time of one ``allocate`` call;
+    ``solve_us``, the median of its ``solve_time`` (the method and the bound guard, without the input
+    checks and the bookkeeping); ``ratio_to_linf``, median_us / linf's (``linf`` is always measured);
+    ``max_error`` = max |achieved - demand|; ``linf_gap`` = max (||T||_inf - ||T_linf||_inf) over the
+    demands linf finds attainable (~0 for an exact min-l-inf method).
+    """
+    labels = list(dict.fromkeys(["linf", *names]))
+    taus = np.asarray(demands, dtype=float)
+    reference = build("linf", effectiveness)
+    w = _rows(weights, taus, reference.thrusters)
+    exact = reference.allocate_many(taus, w)
+    exact_norm = np.max(np.abs(exact.thrust), axis=1)
+    records = []
+    for label in labels:
+        allocator = build(label, effectiveness)
+        wall = np.empty((repeat, len(taus)))
+        solve = np.empty((repeat, len(taus)))
+        errors, gaps = np.empty(len(taus)), np.empty(len(taus))
+        for r in range(repeat):
+            for i, (tau, wi) in enumerate(zip(taus, w, strict=True)):
+                start = time.perf_counter()
+                result = allocator.allocate(tau, wi)
+                wall[r, i] = time.perf_counter() - start
+                solve[r, i] = result.solve_time
+                errors[i] = np.max(np.abs(result.achieved - tau))  # the same on every repeat
+                gaps[i] = np.max(np.abs(result.thrust)) - exact_norm[i]
+        records.append(
+            {
+                "method": label,
+                "median_us": 1e6 * np.median(wall),
+                "p95_us": 1e6 * np.percentile(wall, 95),
+                "solve_us": 1e6 * np.median(solve),
+                "max_error": np.max(errors),
+                "linf_gap": np.max(gaps[exact.feasible], initial=0.0),
+            }
+        )
+    frame = pd.DataFrame(records).set_index("method")
+    frame.insert(3, "ratio_to_linf", frame["median_us"] / frame.loc["linf", "median_us"])
+    return frame
+
+
+def batch_speed(
+    names: Sequence[str],
+    demands: np.ndarray,
+    weights: np.ndarray | None = None,
+    repeat: int = 5,
+    *,
+    effectiveness: np.ndarray | None = None,
+) -> pd.DataFrame:
+    """``allocate_many`` throughput: allocations per second, median and best of ``repeat`` batches (after
+    a 10-row warm-up that builds the plan)."""
+    taus = np.asarray(demands, dtype=float)
+    records = []
+    for label in names:
+        allocator = build(label, effectiveness)
+        allocator.allocate_many(taus[:10], None if weights is None or np.ndim(weights) == 1 else weights[:10])
+        elapsed = []
+        for _ in range(repeat):
+            start = time.perf_counter()
+            allocator.allocate_many(taus, weights)
+            elapsed.append(time.perf_counter() - start)
+        records.append(
+            {
+                "method": label,
+                "rows": len(taus),
+                "median_per_s": len(taus) / np.median(elapsed),
+                "best_per_s": len(taus) / np.min(elapsed),
+            }
+        )
+    return pd.DataFrame(records).set_index("method")
+
+
+def odin_demands(count: int, weights: np.ndarray, seed: int = 0) -> np.ndarray:
+    """``count`` attainable demands for Odin under one weight vector (half of them larger, see layouts)."""
+    rng = np.random.default_rng(seed)
+    return attainable_demands(allocators.ODIN_EFFECTIVENESS, np.broadcast_to(weights, (count, 4)), rng)
+
+
+def main(per_call: int = 500, batch: int = 100_000) -> Mapping[str, pd.DataFrame]:
+    """Odin under Table 2's faults W = diag(1, 3/4, 1/2, 1): per-call and batch tables, printed."""
+    weights = np.array([1.0, 0.75, 0.5, 1.0])
+    calls = allocator_speed(
+        ["linf-cvxpy", "casadi", "casadi-qp", "direct", "qp", "qp-osqp", "qp-osqp-cold"],
+        odin_demands(per_call, weights),
+        weights,
+    )
+    many = odin_demands(batch, weights, seed=1)
+    rowwise = np.random.default_rng(2).uniform(0.3, 1.0, size=(batch, 4))
+    batches = pd.concat(
+        [
+            batch_speed(["linf"], many, weights).rename(index={"linf": "linf (one weight vector)"}),
+            batch_speed(["linf"], many, rowwise).rename(index={"linf": "linf (weights per row)"}),
+        ]
+    )
+    with pd.option_context("display.float_format", "{:.3g}".format, "display.width", 120):
+        print(f"Odin, W = diag({weights.tolist()}), {per_call} attainable demands x 3 calls each\n{calls}\n")
+        print(f"allocate_many, {batch} demands\n{batches}")
+    return {"per_call": calls, "batch": batches}
+
+
+if __name__ == "__main__":
+    main()
