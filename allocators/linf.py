@@ -24,6 +24,7 @@ on the range of A (the controllable part); status ``rank-deficient``; the rest i
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import clarabel
@@ -39,44 +40,60 @@ RANK_TOL = 1e-10
 def breakpoint_linf(particular: np.ndarray, null: np.ndarray) -> np.ndarray:
     """argmin over T = p + s n of ||T||_inf, in closed form, vectorised over leading axes.
 
-    ``particular`` is (..., m); ``null`` is (m,) or (..., m), not all zero.
+    ``particular`` is (..., m); ``null`` is (m,) or (..., m), not all zero. Everything that depends on n
+    alone (sizes, the m x m denominators) keeps n's shape, so one null vector for a whole batch costs
+    O(m^2) once; only the crossings are (..., m, m).
     """
     p = np.asarray(particular, dtype=float)
-    n = np.broadcast_to(np.asarray(null, dtype=float), p.shape)
-    m = p.shape[-1]
+    n = np.asarray(null, dtype=float)
     size = np.abs(n)
     a = np.sign(n) * p
     active = size > RANK_TOL * np.max(size, axis=-1, keepdims=True)
-    pair_size = size[..., :, None] + size[..., None, :]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        crossing = (a[..., :, None] * size[..., None, :] - a[..., None, :] * size[..., :, None]) / pair_size
-        shift = -(a[..., :, None] + a[..., None, :]) / pair_size
-    if not active.all():
-        crossing = np.where(active[..., :, None] & active[..., None, :], crossing, -np.inf)
-    best = np.argmax(crossing.reshape(*p.shape[:-1], m * m), axis=-1)
-    s = np.take_along_axis(shift.reshape(*p.shape[:-1], m * m), best[..., None], axis=-1)
-    return p + s * n
+    valid = active[..., :, None] & active[..., None, :]
+    crossing = a[..., :, None] * size[..., None, :]
+    crossing -= a[..., None, :] * size[..., :, None]
+    crossing /= np.where(valid, size[..., :, None] + size[..., None, :], 1.0)
+    if not valid.all():
+        crossing = np.where(valid, crossing, -np.inf)
+    m = p.shape[-1]
+    best = np.argmax(crossing.reshape(*crossing.shape[:-2], m * m), axis=-1)
+    pair = np.stack(np.divmod(best, m), axis=-1)  # (..., 2): the indices i, j of the optimal crossing
+    a_ij = np.take_along_axis(a, pair, axis=-1)
+    s_ij = np.take_along_axis(np.broadcast_to(size, a.shape), pair, axis=-1)
+    s = -(a_ij[..., 0] + a_ij[..., 1]) / (s_ij[..., 0] + s_ij[..., 1])
+    return p + s[..., None] * n
+
+
+def linf_lp_constraints(rows: np.ndarray) -> sparse.csc_matrix:
+    """The constraints of  min t  s.t.  R T = rhs, T_i - t <= 0, -T_i - t <= 0  over x = [T; t].
+
+    ``rows`` is R (r x n, full row rank, e.g. U_r^T B W). The result C ((r + 2n) x (n + 1)) reads
+    C x = rhs on its first r rows and C x <= 0 on the other 2n: Clarabel's A x + s = b with b = [rhs; 0],
+    s in {0}^r x R+^2n, or any solver's lb <= C x <= ub.
+    """
+    r, n = rows.shape
+    eye = sparse.identity(n, format="csc")
+    column = sparse.csc_matrix(-np.ones((n, 1)))
+    return sparse.vstack(
+        [
+            sparse.hstack([sparse.csc_matrix(rows), sparse.csc_matrix((r, 1))]),
+            sparse.hstack([eye, column]),
+            sparse.hstack([-eye, column]),
+        ],
+        format="csc",
+    )
 
 
 @dataclass
 class _LinfLP:
-    """min t s.t. U_r^T A T = U_r^T tau, T_i - t <= 0, -T_i - t <= 0, in Clarabel's form A x + s = b."""
+    """The LP of :func:`linf_lp_constraints` solved by Clarabel, kept and re-solved with ``update(b=...)``."""
 
     rows: np.ndarray  # r x n, full row rank
     solver: clarabel.DefaultSolver = field(init=False)
 
     def __post_init__(self) -> None:
         r, n = self.rows.shape
-        eye = sparse.identity(n, format="csc")
-        column = sparse.csc_matrix(-np.ones((n, 1)))
-        a = sparse.vstack(
-            [
-                sparse.hstack([sparse.csc_matrix(self.rows), sparse.csc_matrix((r, 1))]),
-                sparse.hstack([eye, column]),
-                sparse.hstack([-eye, column]),
-            ],
-            format="csc",
-        )
+        a = linf_lp_constraints(self.rows)
         settings = clarabel.DefaultSettings()
         settings.verbose = False
         settings.presolve_enable = False
@@ -97,6 +114,10 @@ class _LinfLP:
         if status not in ("Solved", "AlmostSolved"):
             return None, status, int(result.iterations)
         return np.asarray(result.x[:-1]), status, int(result.iterations)
+
+
+#: A min-l-inf solver for one plan: (plan, controllable demand) -> (live thrust, status, iterations).
+Minimiser = Callable[["LinfPlan", np.ndarray], tuple[np.ndarray, str, int]]
 
 
 @dataclass
@@ -123,12 +144,29 @@ class LinfPlan:
     def rank_deficient(self) -> bool:
         return self.range_basis.shape[1] < self.effective.shape[0]
 
-    def solve(self, demand: np.ndarray) -> Solution:
+    @property
+    def rows(self) -> np.ndarray:
+        """U_r^T A (r x n_alive): the equality rows of the LP, of full row rank even when A is not."""
+        return self.range_basis.T @ self.effective
+
+    def controllable(self, demand: np.ndarray) -> np.ndarray:
+        """The demand projected on range(A), U_r U_r^T tau: what the live thrusters can deliver at all."""
+        return self.range_basis @ (self.range_basis.T @ demand) if self.rank_deficient else demand
+
+    def refine(self, live: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """A solver's answer moved back onto A T = tau by the least-norm correction A^+ (tau - A T)."""
+        return live + self.pinv @ (tau - self.effective @ live)
+
+    def solve(self, demand: np.ndarray, minimise: Minimiser | None = None) -> Solution:
+        """Project, minimise (:meth:`minimise` unless a backend's ``minimise`` is given), keep the direction.
+
+        Dead thrusters get 0; outside the attainable set the minimiser's T* is divided by t* = ||T*||_inf
+        (``direction-preserved``); a rank-deficient A is reported as such.
+        """
         thrusters = self.alive.size
         if self.range_basis.shape[1] == 0:
             return Solution(np.zeros(thrusters), "rank-deficient: no thrust available")
-        tau = self.range_basis @ (self.range_basis.T @ demand) if self.rank_deficient else demand
-        live, status, iterations = self._minimise(tau)
+        live, status, iterations = (minimise or LinfPlan.minimise)(self, self.controllable(demand))
         norm = np.max(np.abs(live), initial=0.0)
         if norm > 1.0:
             live = live / norm
@@ -139,7 +177,8 @@ class LinfPlan:
         thrust[self.alive] = live
         return Solution(thrust, status, iterations)
 
-    def _minimise(self, tau: np.ndarray) -> tuple[np.ndarray, str, int]:
+    def minimise(self, tau: np.ndarray) -> tuple[np.ndarray, str, int]:
+        """argmin ||T||_inf s.t. A T = tau over the live thrusters, tau in range(A); not yet bounded."""
         particular = self.pinv @ tau
         dimension = self.null.shape[1]
         if dimension == 0:
@@ -147,12 +186,22 @@ class LinfPlan:
         if dimension == 1:
             return breakpoint_linf(particular, self.null[:, 0]), "optimal", 0
         if self._lp is None:
-            self._lp = _LinfLP(self.range_basis.T @ self.effective)
+            self._lp = _LinfLP(self.rows)
         live, lp_status, iterations = self._lp.solve(self.range_basis.T @ tau)
         if live is None:  # keep the minimum-norm solution, scaled by solve(): feasible in any case
             return particular, f"clarabel {lp_status}; fell back to the pseudo-inverse", iterations
-        live = live + self.pinv @ (tau - self.effective @ live)  # back onto A T = tau exactly
-        return live, "optimal", iterations
+        return self.refine(live, tau), "optimal", iterations
+
+    def fallback(self, tau: np.ndarray, failure: str) -> tuple[np.ndarray, str, int]:
+        """:meth:`minimise` standing in for a backend that failed: status "<failure>; fell back to linf"."""
+        live, status, iterations = self.minimise(tau)
+        suffix = "" if status == "optimal" else f" ({status})"
+        return live, f"{failure}; fell back to linf{suffix}", iterations
+
+
+def linf_fallback(plan: LinfPlan, demand: np.ndarray, failure: str) -> Solution:
+    """The whole ``linf`` answer for a solver that failed (e.g. a QP backend), reported as a fallback."""
+    return plan.solve(demand, lambda same, tau: same.fallback(tau, failure))
 
 
 def exact_linf(effectiveness: np.ndarray, weights: np.ndarray, demand: np.ndarray) -> Solution:
