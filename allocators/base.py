@@ -160,7 +160,7 @@ class Allocator(ABC):
             achieved=achieved,
             demand=tau,
             weights=w,
-            feasible=bool(np.max(np.abs(achieved - tau)) <= self.tolerance),
+            feasible=bool(np.abs(achieved - tau).max() <= self.tolerance),
             saturated=np.abs(solution.thrust) >= 1.0 - SATURATION_TOL,
             status=solution.status,
             method=self.name,
@@ -217,7 +217,7 @@ class Allocator(ABC):
     def _guard(self, demand: np.ndarray, weights: np.ndarray, solution: Solution) -> Solution:
         """Never pass on a NaN or out-of-bounds thrust: clip round-off, replace real failures by ``linf``."""
         thrust = np.asarray(solution.thrust, dtype=float)
-        peak = np.max(np.abs(thrust), initial=0.0)  # NaN if any entry is NaN
+        peak = np.abs(thrust).max(initial=0.0)  # NaN if any entry is NaN
         if peak <= 1.0 + BOUND_SLACK:
             return Solution(
                 np.clip(thrust, -1.0, 1.0) if peak > 1.0 else thrust, solution.status, solution.iterations

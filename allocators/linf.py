@@ -23,7 +23,6 @@ on the range of A (the controllable part); status ``rank-deficient``; the rest i
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -32,36 +31,70 @@ import numpy as np
 from scipy import sparse
 
 from allocators.base import Allocator, BatchSolution, Solution
+from allocators.cache import WeightCache
 
 #: Singular values below RANK_TOL * max(sigma) count as zero.
 RANK_TOL = 1e-10
 
 
+@dataclass(frozen=True)
+class Breakpoints:
+    """The 1-D case as linear maps of the particular solution p, for every pair (i, j) of thrusters.
+
+    ``crossing @ p + offset`` are the m^2 crossing values (a_i |n_j| - a_j |n_i|) / (|n_i| + |n_j|),
+    a = sign(n) p (``-inf`` for pairs with a zero n entry), ``shift @ p`` the crossing parameters s_ij.
+    The optimum is s_ij at the largest crossing value: one matrix product and an argmax.
+    """
+
+    crossing: np.ndarray  # (..., m^2, m)
+    offset: np.ndarray  # (..., m^2)
+    shift: np.ndarray  # (..., m^2, m)
+
+    @classmethod
+    def of(cls, null: np.ndarray) -> Breakpoints:
+        n = np.asarray(null, dtype=float)
+        m = n.shape[-1]
+        size, sign = np.abs(n), np.sign(n)
+        active = size > RANK_TOL * np.max(size, axis=-1, keepdims=True)
+        valid = active[..., :, None] & active[..., None, :]
+        pair = np.where(valid, size[..., :, None] + size[..., None, :], np.inf)[..., None]  # (..., i, j, 1)
+        first = np.eye(m)[:, None, :]  # picks p_i: [i, j, l] = delta_il
+        second = np.eye(m)[None, :, :]  # picks p_j: [i, j, l] = delta_jl
+        sign_i, sign_j = sign[..., :, None, None], sign[..., None, :, None]
+        size_i, size_j = size[..., :, None, None], size[..., None, :, None]
+        crossing = (sign_i * size_j * first - sign_j * size_i * second) / pair
+        shift = -(sign_i * first + sign_j * second) / pair
+        offset = np.where(valid, 0.0, -np.inf)
+        lead = n.shape[:-1]
+        return cls(
+            crossing.reshape(*lead, m * m, m), offset.reshape(*lead, m * m), shift.reshape(*lead, m * m, m)
+        )
+
+    def composed(self, linear: np.ndarray) -> Breakpoints:
+        """The same maps applied after ``p = linear @ tau`` (e.g. the pseudo-inverse): maps of tau."""
+        return Breakpoints(self.crossing @ linear, self.offset, self.shift @ linear)
+
+    def parameter(self, x: np.ndarray) -> np.ndarray:
+        """The optimal s (..., 1) for inputs x (..., ·) of these maps, vectorised over leading axes."""
+        best = (_apply(self.crossing, x) + self.offset).argmax(axis=-1)
+        shifts = _apply(self.shift, x)
+        return (
+            shifts[best, None] if shifts.ndim == 1 else np.take_along_axis(shifts, best[..., None], axis=-1)
+        )
+
+
+def _apply(maps: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """maps @ x row by row: one shared (q, m) map as a single matrix product, or stacked (..., q, m)."""
+    return x @ maps.T if maps.ndim == 2 else (maps @ x[..., None])[..., 0]
+
+
 def breakpoint_linf(particular: np.ndarray, null: np.ndarray) -> np.ndarray:
     """argmin over T = p + s n of ||T||_inf, in closed form, vectorised over leading axes.
 
-    ``particular`` is (..., m); ``null`` is (m,) or (..., m), not all zero. Everything that depends on n
-    alone (sizes, the m x m denominators) keeps n's shape, so one null vector for a whole batch costs
-    O(m^2) once; only the crossings are (..., m, m).
+    ``particular`` is (..., m); ``null`` is (m,) or (..., m), not all zero.
     """
     p = np.asarray(particular, dtype=float)
-    n = np.asarray(null, dtype=float)
-    size = np.abs(n)
-    a = np.sign(n) * p
-    active = size > RANK_TOL * np.max(size, axis=-1, keepdims=True)
-    valid = active[..., :, None] & active[..., None, :]
-    crossing = a[..., :, None] * size[..., None, :]
-    crossing -= a[..., None, :] * size[..., :, None]
-    crossing /= np.where(valid, size[..., :, None] + size[..., None, :], 1.0)
-    if not valid.all():
-        crossing = np.where(valid, crossing, -np.inf)
-    m = p.shape[-1]
-    best = np.argmax(crossing.reshape(*crossing.shape[:-2], m * m), axis=-1)
-    pair = np.stack(np.divmod(best, m), axis=-1)  # (..., 2): the indices i, j of the optimal crossing
-    a_ij = np.take_along_axis(a, pair, axis=-1)
-    s_ij = np.take_along_axis(np.broadcast_to(size, a.shape), pair, axis=-1)
-    s = -(a_ij[..., 0] + a_ij[..., 1]) / (s_ij[..., 0] + s_ij[..., 1])
-    return p + s[..., None] * n
+    return p + Breakpoints.of(null).parameter(p) * np.asarray(null, dtype=float)
 
 
 def linf_lp_constraints(rows: np.ndarray) -> sparse.csc_matrix:
@@ -129,6 +162,7 @@ class LinfPlan:
     pinv: np.ndarray  # n_alive x k
     range_basis: np.ndarray  # k x r
     null: np.ndarray  # n_alive x (n_alive - r)
+    line: Breakpoints | None = None  # the 1-D case's maps of tau, precomputed
     _lp: _LinfLP | None = None
 
     @classmethod
@@ -138,7 +172,21 @@ class LinfPlan:
         u, sigma, vh = np.linalg.svd(effective, full_matrices=True)
         rank = int(np.sum(sigma > RANK_TOL * sigma.max())) if sigma.size and sigma.max() > 0 else 0
         pinv = (vh[:rank].T / sigma[:rank]) @ u[:, :rank].T
-        return cls(alive, effective, pinv, u[:, :rank], vh[rank:].T)
+        null = vh[rank:].T
+        line = Breakpoints.of(null[:, 0]).composed(pinv) if null.shape[1] == 1 else None
+        return cls(alive, effective, pinv, u[:, :rank], null, line)
+
+    @property
+    def closed_form(self) -> bool:
+        """Whether :meth:`closed_form_thrust` applies: a null space of dimension 0 or 1."""
+        return self.null.shape[1] <= 1
+
+    def closed_form_thrust(self, tau: np.ndarray) -> np.ndarray:
+        """argmin ||T||_inf s.t. A T = tau for tau (..., k) in range(A), null space of dimension <= 1."""
+        particular = tau @ self.pinv.T
+        if self.line is None:
+            return particular
+        return particular + self.line.parameter(tau) * self.null[:, 0]
 
     @property
     def rank_deficient(self) -> bool:
@@ -167,7 +215,7 @@ class LinfPlan:
         if self.range_basis.shape[1] == 0:
             return Solution(np.zeros(thrusters), "rank-deficient: no thrust available")
         live, status, iterations = (minimise or LinfPlan.minimise)(self, self.controllable(demand))
-        norm = np.max(np.abs(live), initial=0.0)
+        norm = np.abs(live).max(initial=0.0)
         if norm > 1.0:
             live = live / norm
             status = "direction-preserved" if status == "optimal" else f"{status}, direction-preserved"
@@ -179,17 +227,13 @@ class LinfPlan:
 
     def minimise(self, tau: np.ndarray) -> tuple[np.ndarray, str, int]:
         """argmin ||T||_inf s.t. A T = tau over the live thrusters, tau in range(A); not yet bounded."""
-        particular = self.pinv @ tau
-        dimension = self.null.shape[1]
-        if dimension == 0:
-            return particular, "optimal", 0
-        if dimension == 1:
-            return breakpoint_linf(particular, self.null[:, 0]), "optimal", 0
+        if self.closed_form:
+            return self.closed_form_thrust(tau), "optimal", 0
         if self._lp is None:
             self._lp = _LinfLP(self.rows)
         live, lp_status, iterations = self._lp.solve(self.range_basis.T @ tau)
         if live is None:  # keep the minimum-norm solution, scaled by solve(): feasible in any case
-            return particular, f"clarabel {lp_status}; fell back to the pseudo-inverse", iterations
+            return self.pinv @ tau, f"clarabel {lp_status}; fell back to the pseudo-inverse", iterations
         return self.refine(live, tau), "optimal", iterations
 
     def fallback(self, tau: np.ndarray, failure: str) -> tuple[np.ndarray, str, int]:
@@ -218,21 +262,10 @@ class Linf(Allocator):
     """
 
     name = "linf"
-    cache_size = 64
 
     def __init__(self, effectiveness: np.ndarray | None = None, *, tolerance: float = 1e-6) -> None:
         super().__init__(effectiveness, tolerance=tolerance)
-        self._plans: OrderedDict[bytes, LinfPlan] = OrderedDict()
-
-    def plan(self, weights: np.ndarray) -> LinfPlan:
-        key = weights.tobytes()
-        if key in self._plans:
-            self._plans.move_to_end(key)
-        else:
-            self._plans[key] = LinfPlan.build(self.effectiveness, weights)
-            if len(self._plans) > self.cache_size:
-                self._plans.popitem(last=False)
-        return self._plans[key]
+        self.plan = WeightCache(lambda w: LinfPlan.build(self.effectiveness, w))
 
     def _solve(self, demand: np.ndarray, weights: np.ndarray) -> Solution:
         return self.plan(weights).solve(demand)
@@ -263,11 +296,9 @@ class Linf(Allocator):
         self, demands: np.ndarray, weights: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray] | None:
         plan = self.plan(weights)
-        if plan.rank_deficient or plan.null.shape[1] > 1:
+        if plan.rank_deficient or not plan.closed_form:
             return None
-        live = demands @ plan.pinv.T
-        if plan.null.shape[1] == 1:
-            live = breakpoint_linf(live, plan.null[:, 0])
+        live = plan.closed_form_thrust(demands)
         values = np.zeros((demands.shape[0], self.thrusters))
         values[:, plan.alive] = live
         return np.ones(demands.shape[0], dtype=bool), values

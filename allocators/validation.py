@@ -12,7 +12,7 @@ def _as_float(values: object, what: str) -> np.ndarray:
         array = np.asarray(values, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ShapeError(f"{what} must be numeric, got {values!r}") from exc
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise NonFiniteError(f"{what} contains NaN or infinity: {array}")
     return array
 
@@ -59,7 +59,7 @@ def check_weights(weights: object | None, thrusters: int, rows: int | None = Non
     allowed = [(thrusters,)] if rows is None else [(thrusters,), (rows, thrusters)]
     if array.shape not in allowed:
         raise ShapeError(f"weights must have shape {' or '.join(map(str, allowed))}, got {array.shape}")
-    if np.any((array < 0.0) | (array > 1.0)):
+    if array.size and (array.min() < 0.0 or array.max() > 1.0):
         raise WeightError(f"weights must lie in [0, 1] (Eq. 14), got {array}")
     if rows is not None:
         array = np.broadcast_to(array, (rows, thrusters))
