@@ -1,0 +1,73 @@
+"""``metrics(run)``: how well one closed-loop run tracked, and what it cost the thrusters and allocator.
+
+Keys (errors in m and rad, times in s):
+
+=========================  ==============================================================================
+``rms_position_error``     sqrt(mean(e_x^2 + e_y^2)) over the window (the final ``window`` seconds)
+``max_position_error``     max of e_pos over the window
+``rms_heading_error``      sqrt(mean(e_psi^2)) over the window
+``max_heading_error``      max |e_psi| over the window
+``iae_position``           integral of e_pos dt over the whole run (rectangle rule, step dt)
+``iae_heading``            integral of |e_psi| dt over the whole run
+``time_to_band``           first t after which e_pos stays below ``band`` (0.05 m) to the end; NaN if never
+``peak_thrust``            max over the run of max_i |T_i| (normalised; 1 = T_m)
+``unmet_fraction``         fraction of steps the allocator itself reports its demand not met (not feasible)
+``unapplied_fraction``     fraction of steps where the vehicle really got max_j |tau_j - applied_j| > 1e-6
+                           (differs from the above without fault accommodation: the allocator believes
+                           healthy thrusters)
+``allocator_time``         total time spent in ``Allocator.allocate``
+``allocator_time_per_step``  its mean per step
+=========================  ==============================================================================
+
+The window is the *final* ``window`` seconds, after the initial transient: 20 s by default, i.e. from
+t = 10 s on the paper's 30 s runs, the time by which Sec. 5 says the accommodated loop has converged.
+``window=None`` uses the whole run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+#: The position band of "tracking": errors below 5 cm.
+BAND = 0.05
+#: Demand components not met by more than this count as unmet by the plant.
+APPLIED_TOLERANCE = 1e-6
+
+
+def _columns(run: pd.DataFrame, prefix: str) -> np.ndarray:
+    return run[[c for c in run.columns if c.startswith(prefix)]].to_numpy()
+
+
+def time_to_band(t: np.ndarray, error: np.ndarray, band: float = BAND) -> float:
+    """The first time after which ``error`` stays below ``band`` until the end (NaN if it never does)."""
+    outside = np.flatnonzero(error >= band)
+    if outside.size == 0:
+        return float(t[0])
+    if outside[-1] == error.size - 1:
+        return float("nan")
+    return float(t[outside[-1] + 1])
+
+
+def metrics(run: pd.DataFrame, window: float | None = 20.0, band: float = BAND) -> dict[str, float]:
+    """The tracking, thrust and allocator figures of one :func:`closedloop.simulate` run (keys above)."""
+    t = run["t"].to_numpy()
+    dt = float(run.attrs.get("dt", t[1] - t[0] if t.size > 1 else 0.0))
+    e_pos, e_psi = run["e_pos"].to_numpy(), np.abs(run["e_psi"].to_numpy())
+    inside = t >= t[-1] + dt - window - 1e-9 if window is not None else np.ones(t.size, dtype=bool)
+    demand, applied = _columns(run, "demand_"), _columns(run, "applied_")
+    solve_time = run["solve_time"].to_numpy()
+    return {
+        "rms_position_error": float(np.sqrt(np.mean(e_pos[inside] ** 2))),
+        "max_position_error": float(np.max(e_pos[inside])),
+        "rms_heading_error": float(np.sqrt(np.mean(e_psi[inside] ** 2))),
+        "max_heading_error": float(np.max(e_psi[inside])),
+        "iae_position": float(np.sum(e_pos) * dt),
+        "iae_heading": float(np.sum(e_psi) * dt),
+        "time_to_band": time_to_band(t, e_pos, band),
+        "peak_thrust": float(np.max(np.abs(_columns(run, "thrust_")))),
+        "unmet_fraction": float(np.mean(~run["feasible"].to_numpy(dtype=bool))),
+        "unapplied_fraction": float(np.mean(np.max(np.abs(demand - applied), axis=1) > APPLIED_TOLERANCE)),
+        "allocator_time": float(np.sum(solve_time)),
+        "allocator_time_per_step": float(np.mean(solve_time)),
+    }

@@ -1,0 +1,108 @@
+"""Figures of closed-loop runs, after Figs. 9-15 (matplotlib, Agg backend, PNG).
+
+Every function takes ``runs``, a mapping label -> DataFrame from :func:`closedloop.simulate` (e.g.
+``{"with FA": run_fa, "without FA": run_nofa}``), and an output path, writes one PNG and returns
+the list of written paths. :func:`paper_figures` writes the whole set for Sec. 5.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import pandas as pd
+
+Runs = Mapping[str, pd.DataFrame]
+#: The paper's colours: red with fault accommodation, blue without; further runs take the cycle.
+COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange")
+
+
+def _save(figure: plt.Figure, path: str | Path) -> list[Path]:
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    figure.tight_layout()
+    figure.savefig(target, dpi=120)
+    plt.close(figure)
+    return [target]
+
+
+def plot_tracking(runs: Runs, path: str | Path, title: str = "") -> list[Path]:
+    """Figs. 9 and 12: the desired path and each run's x-y track."""
+    figure, axes = plt.subplots(figsize=(6, 5))
+    first = next(iter(runs.values()))
+    axes.plot(first["x_d"], first["y_d"], "k--", lw=1.2, label="desired")
+    for colour, (label, run) in zip(COLOURS, runs.items(), strict=False):
+        axes.plot(run["x"], run["y"], color=colour, lw=1.2, label=label)
+        axes.plot(run["x"].iloc[0], run["y"].iloc[0], "o", color=colour, ms=4)
+    axes.set(xlabel="x [m]", ylabel="y [m]", title=title or "Tracking", aspect="equal")
+    axes.legend(loc="best", fontsize=8)
+    return _save(figure, path)
+
+
+def plot_errors(runs: Runs, path: str | Path, title: str = "") -> list[Path]:
+    """Figs. 10 and 13: tracking errors e_x, e_y, e_psi over time."""
+    figure, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6))
+    for colour, (label, run) in zip(COLOURS, runs.items(), strict=False):
+        for ax, column in zip(axes, ("e_x", "e_y", "e_psi"), strict=True):
+            ax.plot(run["t"], run[column], color=colour, lw=1.0, label=label)
+    for ax, name in zip(axes, ("e_x [m]", "e_y [m]", "e_psi [rad]"), strict=True):
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    axes[0].set_title(title or "Tracking errors")
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    return _save(figure, path)
+
+
+def plot_thrusts(runs: Runs, path: str | Path, title: str = "") -> list[Path]:
+    """Figs. 11 and 14: normalised thrust T_i of every thruster over time (limits at +-1)."""
+    first = next(iter(runs.values()))
+    thrusters = [c for c in first.columns if c.startswith("thrust_")]
+    figure, axes = plt.subplots(len(thrusters), 1, sharex=True, figsize=(7, 1.7 * len(thrusters) + 0.8))
+    for colour, (label, run) in zip(COLOURS, runs.items(), strict=False):
+        for ax, column in zip(axes, thrusters, strict=True):
+            ax.plot(run["t"], run[column], color=colour, lw=0.9, label=label)
+    for i, ax in enumerate(axes, start=1):
+        ax.axhline(1.0, color="grey", lw=0.6, ls=":")
+        ax.axhline(-1.0, color="grey", lw=0.6, ls=":")
+        ax.set_ylabel(f"T{i} ({i}HT)")
+        ax.set_ylim(-1.15, 1.15)
+    axes[0].set_title(title or "Normalised thruster forces")
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    return _save(figure, path)
+
+
+def plot_comparison(runs: Runs, path: str | Path, title: str = "") -> list[Path]:
+    """Fig. 15: controllers compared, x-y tracks and position error |e| over time."""
+    figure, (track, error) = plt.subplots(1, 2, figsize=(11, 4.5))
+    first = next(iter(runs.values()))
+    track.plot(first["x_d"], first["y_d"], "k--", lw=1.2, label="desired")
+    for colour, (label, run) in zip(COLOURS, runs.items(), strict=False):
+        track.plot(run["x"], run["y"], color=colour, lw=1.1, label=label)
+        error.semilogy(run["t"], run["e_pos"].clip(lower=1e-6), color=colour, lw=1.1, label=label)
+    track.set(xlabel="x [m]", ylabel="y [m]", aspect="equal", title=title or "Comparison of controllers")
+    track.legend(loc="best", fontsize=8)
+    error.axhline(0.05, color="grey", lw=0.8, ls=":", label="0.05 m")
+    error.set(xlabel="t [s]", ylabel="position error [m]")
+    error.grid(alpha=0.3, which="both")
+    error.legend(loc="best", fontsize=8)
+    return _save(figure, path)
+
+
+def paper_figures(circle: Runs, sinusoid: Runs, comparison: Runs, directory: str | Path) -> list[Path]:
+    """Figs. 9-15 as ``fig09_circle_tracking.png`` ... ``fig15_comparison.png`` in ``directory``."""
+    out = Path(directory)
+    return [
+        *plot_tracking(circle, out / "fig09_circle_tracking.png", "Circle (Sec. 5.1)"),
+        *plot_errors(circle, out / "fig10_circle_errors.png", "Circle: tracking errors"),
+        *plot_thrusts(circle, out / "fig11_circle_thrusts.png", "Circle: normalised thrusts"),
+        *plot_tracking(sinusoid, out / "fig12_sinusoid_tracking.png", "Sinusoid (Sec. 5.2)"),
+        *plot_errors(sinusoid, out / "fig13_sinusoid_errors.png", "Sinusoid: tracking errors"),
+        *plot_thrusts(sinusoid, out / "fig14_sinusoid_thrusts.png", "Sinusoid: normalised thrusts"),
+        *plot_comparison(comparison, out / "fig15_comparison.png", "Sec. 5.3: controllers"),
+    ]

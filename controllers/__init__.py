@@ -1,0 +1,30 @@
+"""Tracking control laws with their own state: shunting filter, backstepping, sliding mode, baselines.
+
+>>> import controllers
+>>> controllers.names()
+['cascaded', 'backstepping-smc', 'adaptive', 'rbf-nn']
+"""
+
+from controllers.adaptive import AdaptiveSlotineLi
+from controllers.base import Command, Controller, Reference, body_reference
+from controllers.cascaded import Cascaded
+from controllers.rbf_nn import RbfNeuralNetwork
+from controllers.registry import create, describe, names
+from controllers.shunting import shunting_rate, shunting_step
+from controllers.sliding_mode import SlidingMode
+
+__all__ = [
+    "AdaptiveSlotineLi",
+    "Cascaded",
+    "Command",
+    "Controller",
+    "RbfNeuralNetwork",
+    "Reference",
+    "SlidingMode",
+    "body_reference",
+    "create",
+    "describe",
+    "names",
+    "shunting_rate",
+    "shunting_step",
+]

@@ -1,0 +1,40 @@
+"""The simulated vehicle: thrust commands in, motion out, with the REAL thruster faults applied.
+
+The plant does not know what the controller or its allocator believe about the faults: it receives
+normalised thrust commands T_bar and the true weights W_true(t) and moves under
+tau = tau_m * B_bar W_true T_bar (Eqs. 11, 16) for one zero-order-held step of Eq. 1.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from plant.dynamics import generalised_force
+from plant.integrators import Method, make_stepper
+from plant.parameters import ODIN, OdinParameters
+
+
+class Plant:
+    """Odin in the horizontal plane, stepped at a fixed ``dt`` by RK4 (default) or CasADi."""
+
+    def __init__(
+        self, parameters: OdinParameters = ODIN, *, dt: float = 0.01, method: Method = "rk4"
+    ) -> None:
+        if not dt > 0.0:
+            raise ValueError(f"dt must be positive, got {dt!r}")
+        self.parameters = parameters
+        self.dt = float(dt)
+        self.method = method
+        self._step = make_stepper(parameters, self.dt, method)
+
+    @property
+    def effectiveness(self) -> np.ndarray:
+        return self.parameters.effectiveness
+
+    def force(self, thrust: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """The generalised force (N, N, N m) the thrusters really produce under ``weights``."""
+        return generalised_force(thrust, weights, self.parameters)
+
+    def step(self, state: np.ndarray, thrust: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """The state after ``dt`` under normalised ``thrust`` and true thruster ``weights``."""
+        return self._step(state, self.force(thrust, weights))
