@@ -32,8 +32,9 @@ def _save(figure: plt.Figure, path: str | Path) -> list[Path]:
 
 def plot_tracking(runs: Runs, path: str | Path, title: str = "") -> list[Path]:
     """Figs. 9 and 12: the desired path and each run's x-y track."""
-    figure, axes = plt.subplots(figsize=(6, 5))
     first = next(iter(runs.values()))
+    width, height = (float(first[c].max() - first[c].min()) + 1.0 for c in ("x_d", "y_d"))
+    figure, axes = plt.subplots(figsize=(max(6.0, min(12.0, 5.0 * width / height)), 5))
     axes.plot(first["x_d"], first["y_d"], "k--", lw=1.2, label="desired")
     for colour, (label, run) in zip(COLOURS, runs.items(), strict=False):
         axes.plot(run["x"], run["y"], color=colour, lw=1.2, label=label)

@@ -1,0 +1,90 @@
+"""How fast is the closed loop? A 30 s circle (Sec. 5.1) at dt = 0.01 s, 3000 steps, per allocator.
+
+``closedloop_speed()`` runs the same scenario with each allocator (best of ``repeats``) and returns one
+row per allocator: wall time of ``simulate``, slowdown against ``linf`` measured in the same process,
+and where the time goes: ``solve`` is what ``Allocator.allocate`` times itself (the method's own
+solve and the bound guard), ``allocate`` the full public call replayed over the run's demands
+(adds input validation and building the ``Allocation``), ``loop`` the rest of ``simulate``
+(controller, RK4 plant, bookkeeping, the DataFrame). Allocators that do not import in this tree are
+reported as unavailable instead of failing the run.
+
+    python -m benchmarks.closedloop_speed
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+import allocators
+from closedloop import simulate
+
+ALLOCATORS = ("linf", "hybrid", "linf-cvxpy", "pinv")
+
+
+def _replay(name: str, run: pd.DataFrame) -> float:
+    """Seconds for ``allocate`` over every demand and known weight vector of ``run``, fresh allocator."""
+    method = allocators.create(name)
+    demands = run[["demand_X", "demand_Y", "demand_N"]].to_numpy()
+    weights = run[[c for c in run.columns if c.startswith("known_weight_")]].to_numpy()
+    start = time.perf_counter()
+    for tau, w in zip(demands, weights, strict=True):
+        method.allocate(tau, w)
+    return time.perf_counter() - start
+
+
+def closedloop_speed(
+    names: Sequence[str] = ALLOCATORS, scenario: str = "circle", dt: float = 0.01, repeats: int = 3
+) -> pd.DataFrame:
+    """One row per allocator: seconds per run and per step, slowdown vs ``linf``, time breakdown."""
+    rows = []
+    for name in names:
+        try:
+            allocators.create(name)
+        except ImportError as exc:
+            rows.append({"allocator": name, "available": False, "note": str(exc)})
+            continue
+        best, run = np.inf, None
+        for _ in range(repeats):
+            start = time.perf_counter()
+            candidate = simulate(scenario, name, dt=dt)
+            elapsed = time.perf_counter() - start
+            if elapsed < best:
+                best, run = elapsed, candidate
+        solve = float(run["solve_time"].sum())
+        allocate = _replay(name, run)
+        rows.append(
+            {
+                "allocator": name,
+                "available": True,
+                "steps": len(run),
+                "run_s": best,
+                "per_step_us": 1e6 * best / len(run),
+                "solve_s": solve,
+                "allocate_s": allocate,
+                "loop_s": best - allocate,
+                "rms_position_error": float(np.sqrt(np.mean(run["e_pos"][run["t"] >= 10.0] ** 2))),
+                "note": "",
+            }
+        )
+    table = pd.DataFrame(rows).set_index("allocator")
+    if "linf" in table.index and table.loc["linf", "available"]:
+        table["slowdown_vs_linf"] = table["run_s"] / table.loc["linf", "run_s"]
+    return table
+
+
+if __name__ == "__main__":
+    with pd.option_context(
+        "display.width",
+        250,
+        "display.max_columns",
+        20,
+        "display.max_colwidth",
+        50,
+        "display.float_format",
+        "{:.4g}".format,
+    ):
+        print(closedloop_speed())
