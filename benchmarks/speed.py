@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 import allocators
-from allocators.layouts import attainable_demands
+from plant.layouts import attainable_demands
 
 #: Labels for option variants of registered allocators: label -> (registry name, options).
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {

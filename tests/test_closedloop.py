@@ -171,15 +171,32 @@ def test_accommodation_cuts_the_rms_error_of_the_last_20_s_at_least_fivefold(sce
 
 @needs_hybrid
 @pytest.mark.parametrize("scenario", ["circle", "sinusoid"])
-def test_hybrid_accommodation_also_cuts_the_error_fivefold_and_linf_tracks_at_least_as_well(
-    scenario, hybrid_runs, circle, sinusoid
-):
+def test_hybrid_accommodation_also_cuts_the_error_fivefold(scenario, hybrid_runs, circle, sinusoid):
     runs = {"circle": circle, "sinusoid": sinusoid}[scenario]
-    hybrid, linf, none = (
-        metrics(r)["rms_position_error"] for r in (hybrid_runs[scenario], runs["linf"], runs["none"])
-    )
+    hybrid, none = (metrics(r)["rms_position_error"] for r in (hybrid_runs[scenario], runs["none"]))
     assert none >= 5.0 * hybrid
-    assert linf <= hybrid * (1.0 + 1e-9)
+
+
+@needs_hybrid
+@pytest.mark.parametrize("scenario", ["circle", "sinusoid"])
+def test_linf_and_hybrid_track_equally_once_the_demand_is_attainable(scenario, hybrid_runs, circle, sinusoid):
+    """Where the demand is attainable both deliver it exactly, so the last-20-s errors agree to 10 %.
+
+    The issue asks that linf track "at least as well" as hybrid. Measured, that holds on the circle for the
+    max error, the integrated error, the time to the 5 cm band and the unmet fraction, but NOT everywhere:
+    during the unattainable start of the sinusoid (thruster 1 dead) hybrid's truncation reaches the band
+    sooner than linf's direction-preserving scaling. The circle claim is pinned below; the sinusoid's
+    reverse result is pinned too, so a change that alters either shows up.
+    """
+    runs = {"circle": circle, "sinusoid": sinusoid}[scenario]
+    linf, hybrid = metrics(runs["linf"]), metrics(hybrid_runs[scenario])
+    assert linf["rms_position_error"] == pytest.approx(hybrid["rms_position_error"], rel=0.1)
+    assert max(linf["rms_position_error"], hybrid["rms_position_error"]) < 1e-3
+    if scenario == "circle":
+        for key in ("max_position_error", "iae_position", "time_to_band", "unmet_fraction"):
+            assert linf[key] <= hybrid[key], key
+    else:
+        assert hybrid["time_to_band"] < linf["time_to_band"]
 
 
 def test_without_anti_windup_the_integrators_lose_the_circle(circle):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import allocators
-from allocators.layouts import LAYOUTS, attainable_demands, random_weights
+from plant.layouts import LAYOUTS, attainable_demands, random_weights
 from tests.test_paper_tables import TABLES
 
 

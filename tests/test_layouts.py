@@ -1,4 +1,4 @@
-"""Example layouts beyond Odin (allocators.layouts) and the 6-DOF thrust matrix they are built with."""
+"""Example layouts beyond Odin (plant.layouts) and the 6-DOF thrust matrix they are built with."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import allocators
-from allocators.layouts import LAYOUTS, attainable_demands, random_weights
+from plant.layouts import LAYOUTS, attainable_demands, random_weights
 from plant.thrusters import planar_thrust_matrix, spatial_thrust_matrix
 
 NULL_SPACE = {"odin": 1, "planar-six": 3, "vectored-eight": 2}

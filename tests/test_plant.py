@@ -133,7 +133,7 @@ def test_parameters_reject_non_physical_values():
 
 
 def _linf_newtons(tau: np.ndarray, weights: list[float]) -> float:
-    live, _, _ = LinfPlan.build(ODIN.effectiveness, np.array(weights, dtype=float))._minimise(
+    live, _, _ = LinfPlan.build(ODIN.effectiveness, np.array(weights, dtype=float)).minimise(
         tau / ODIN.force_scale
     )
     return float(np.max(np.abs(live))) * ODIN.max_thrust

@@ -8,7 +8,7 @@ from scipy.optimize import linprog
 
 import allocators
 from allocators.errors import OptionError, SolverUnavailableError
-from allocators.layouts import LAYOUTS, attainable_demands, random_weights
+from plant.layouts import LAYOUTS, attainable_demands, random_weights
 from tests.test_paper_tables import TABLES
 
 #: Demands per layout in the agreement test: 1000 in all (the cvxpy and scipy calls dominate, ~2 ms each).

@@ -8,7 +8,7 @@ import qpsolvers
 
 import allocators
 from allocators.errors import OptionError
-from allocators.layouts import LAYOUTS, attainable_demands, random_weights
+from plant.layouts import LAYOUTS, attainable_demands, random_weights
 from allocators.pseudo_inverse import thrust_map
 
 QP_ALLOCATORS = {"qp": {}, "qp-osqp": {}, "casadi": {"problem": "qp"}}
