@@ -8,8 +8,8 @@ import qpsolvers
 
 import allocators
 from allocators.errors import OptionError
-from plant.layouts import LAYOUTS, attainable_demands, random_weights
 from allocators.pseudo_inverse import thrust_map
+from plant.layouts import LAYOUTS, attainable_demands, random_weights
 
 QP_ALLOCATORS = {"qp": {}, "qp-osqp": {}, "casadi": {"problem": "qp"}}
 
