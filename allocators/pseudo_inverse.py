@@ -65,6 +65,17 @@ def saturate(thrust: np.ndarray, saturation: Saturation) -> tuple[np.ndarray, np
     return limited, np.where(inside, "unsaturated", label)
 
 
+def rank_deficient(effectiveness: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Whether B W has lost rank (a DOF no live thruster reaches); ``weights`` (m,) or stacked (..., m)."""
+    b = np.asarray(effectiveness, dtype=float)
+    return np.linalg.matrix_rank(b * np.asarray(weights)[..., None, :]) < b.shape[0]
+
+
+def _labelled(status: np.ndarray, deficient: np.ndarray | bool) -> np.ndarray:
+    """Prefix "rank-deficient, " where the effective matrix has lost rank: the answer is least squares."""
+    return np.where(deficient, np.char.add("rank-deficient, ", status), status)
+
+
 def _check_saturation(saturation: str) -> None:
     if saturation not in SATURATIONS:
         raise OptionError(f"unknown saturation {saturation!r}; choose one of {', '.join(SATURATIONS)}")
@@ -94,6 +105,9 @@ class PseudoInverse(Allocator):
         self.base: Base = base
         self.saturation: Saturation = saturation
         self._maps = WeightCache(lambda w: thrust_map(self.effectiveness, w, self.base))
+        self._deficient = WeightCache(
+            lambda w: self.base != "pinv" and bool(rank_deficient(self.effectiveness, w))
+        )
 
     def raw_thrust(self, demand: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
         """The pseudo-inverse solution before saturation (e.g. Table 1's T_4 = -1.12)."""
@@ -102,13 +116,15 @@ class PseudoInverse(Allocator):
 
     def _solve(self, demand: np.ndarray, weights: np.ndarray) -> Solution:
         thrust, status = saturate(self.raw_thrust(demand, weights), self.saturation)
-        return Solution(thrust, str(status))
+        return Solution(thrust, str(_labelled(status, self._deficient(weights))))
 
     def _solve_many(self, demands: np.ndarray, weights: np.ndarray) -> BatchSolution:
         patterns, which = np.unique(weights, axis=0, return_inverse=True)
         maps = thrust_map(self.effectiveness, patterns, self.base)
         raw = np.einsum("nmk,nk->nm", maps[which.ravel()], demands)
         thrust, status = saturate(raw, self.saturation)
+        deficient = rank_deficient(self.effectiveness, patterns) & (self.base != "pinv")
+        status = _labelled(status, deficient[which.ravel()])
         return BatchSolution(thrust, status.astype(object), np.zeros(len(demands), dtype=int))
 
 
@@ -144,4 +160,4 @@ class Inverse(Allocator):
         else:
             raw[alive] = np.linalg.lstsq(reduced, demand, rcond=None)[0]
         thrust, status = saturate(raw, self.saturation)
-        return Solution(thrust, str(status))
+        return Solution(thrust, str(_labelled(status, rank_deficient(self.effectiveness, weights))))

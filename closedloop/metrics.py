@@ -35,7 +35,8 @@ BAND = 0.05
 APPLIED_TOLERANCE = 1e-6
 
 
-def _columns(run: pd.DataFrame, prefix: str) -> np.ndarray:
+def columns(run: pd.DataFrame, prefix: str) -> np.ndarray:
+    """The columns of ``run`` whose names start with ``prefix`` (e.g. ``thrust_``), as an array."""
     return run[[c for c in run.columns if c.startswith(prefix)]].to_numpy()
 
 
@@ -55,7 +56,7 @@ def metrics(run: pd.DataFrame, window: float | None = 20.0, band: float = BAND) 
     dt = float(run.attrs.get("dt", t[1] - t[0] if t.size > 1 else 0.0))
     e_pos, e_psi = run["e_pos"].to_numpy(), np.abs(run["e_psi"].to_numpy())
     inside = t >= t[-1] + dt - window - 1e-9 if window is not None else np.ones(t.size, dtype=bool)
-    demand, applied = _columns(run, "demand_"), _columns(run, "applied_")
+    demand, applied = columns(run, "demand_"), columns(run, "applied_")
     solve_time = run["solve_time"].to_numpy()
     return {
         "rms_position_error": float(np.sqrt(np.mean(e_pos[inside] ** 2))),
@@ -65,7 +66,7 @@ def metrics(run: pd.DataFrame, window: float | None = 20.0, band: float = BAND) 
         "iae_position": float(np.sum(e_pos) * dt),
         "iae_heading": float(np.sum(e_psi) * dt),
         "time_to_band": time_to_band(t, e_pos, band),
-        "peak_thrust": float(np.max(np.abs(_columns(run, "thrust_")))),
+        "peak_thrust": float(np.max(np.abs(columns(run, "thrust_")))),
         "unmet_fraction": float(np.mean(~run["feasible"].to_numpy(dtype=bool))),
         "unapplied_fraction": float(np.mean(np.max(np.abs(demand - applied), axis=1) > APPLIED_TOLERANCE)),
         "allocator_time": float(np.sum(solve_time)),

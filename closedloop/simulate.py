@@ -87,6 +87,8 @@ def simulate(
     the cascaded controller's RMS error on the circle with ``linf`` is metres instead of microns.
     """
     case = get(scenario)
+    if duration is not None and not duration > 0.0:
+        raise ValueError(f"duration must be positive, got {duration!r}")
     plant = Plant(parameters, dt=dt, method=integrator)
     control = (
         controller

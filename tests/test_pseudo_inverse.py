@@ -65,3 +65,18 @@ def test_batch_equals_single_calls(name):
 def test_eq17_leaves_dead_thrusters_out():
     result = allocators.create("wpinv-eq17").allocate([0.1, 0.1, 0.0], [0, 1, 1, 1])
     assert result.thrust[0] == 0.0
+
+
+@pytest.mark.parametrize("name", ["wpinv", "wpinv-eq17", "inverse", "scale"])
+def test_losing_a_dof_to_faults_is_reported_as_rank_deficient(name):
+    allocator = allocators.create(name)
+    result = allocator.allocate([0.2, 0.1, 0.3], [0, 0, 1, 1])
+    assert result.status.startswith("rank-deficient") and not result.feasible
+    batch = allocator.allocate_many(
+        np.array([[0.2, 0.1, 0.3], [0.1, 0.0, 0.0]]), np.array([[0, 0, 1, 1], [1, 1, 1, 1]])
+    )
+    assert batch.status[0].startswith("rank-deficient") and not batch.status[1].startswith("rank-deficient")
+
+
+def test_pinv_cannot_know_about_rank_loss_it_ignores_the_weights():
+    assert not allocators.create("pinv").allocate([0.2, 0.1, 0.3], [0, 0, 1, 1]).status.startswith("rank")
