@@ -2,7 +2,7 @@
 
 Thrust is finite and within [-1, 1]; ``achieved`` is B diag(w) thrust; ``feasible`` only when the demand is
 met; nothing raises but the documented input errors. Layouts: 3 to 8 thrusters, 3 to 6 DOFs. Demands span
-zero, tiny (1e-12) and huge (1e9) magnitudes; weights include dead thrusters. The ``ci`` profile runs 60
+zero, tiny (1e-12) and huge (1e9) magnitudes; weights include dead thrusters. The ``ci`` profile runs 300
 examples per allocator; ``HYPOTHESIS_PROFILE=long`` runs 3000.
 """
 

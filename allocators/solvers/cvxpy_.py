@@ -13,6 +13,7 @@ it costs ~1 ms per call, of which Clarabel's own solve is ~15% (``benchmarks/spe
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -68,7 +69,9 @@ class LinfCvxpy(Allocator):
     def _minimise(self, plan: LinfPlan, tau: np.ndarray) -> tuple[np.ndarray, str, int]:
         self._demand.value = tau
         try:
-            self.problem.solve(solver=cp.CLARABEL, **self.solver_options)
+            with warnings.catch_warnings():  # "solution may be inaccurate": reported in status instead
+                warnings.simplefilter("ignore", UserWarning)
+                self.problem.solve(solver=cp.CLARABEL, **self.solver_options)
         except cp.error.SolverError as exc:
             return plan.fallback(tau, f"cvxpy/clarabel failed ({exc})")
         iterations = int(self.problem.solver_stats.num_iters or 0)
