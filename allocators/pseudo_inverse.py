@@ -6,6 +6,7 @@ Three linear maps tau -> T, one per ``base``:
   controller without fault accommodation does.
 * ``wpinv``: T = (B W)^+ tau, the Moore-Penrose inverse of the *effective* matrix of Eq. 16. This is what
   reproduces the paper's Tables 1 and 2 (see ``shared/notes/paper-errata.md``).
+* ``inverse``: Eq. 13, the dead columns deleted and the square rest inverted (:func:`inverse_map`).
 * ``eq17``: T = W^-1 B^T (B W^-1 B^T)^-1 tau, Eq. 17 exactly as printed. It is the classical weighted
   least-norm solution (min sum_i w_i T_i^2 s.t. B T = tau), which solves B T = tau, *not* Eq. 16's
   B W T = tau: the printed formula and the tables disagree. Dead thrusters (w_i = 0) make W^-1 undefined;
@@ -25,9 +26,9 @@ from allocators.base import Allocator, BatchSolution, Solution
 from allocators.cache import WeightCache
 from allocators.errors import OptionError
 
-Base = Literal["pinv", "wpinv", "eq17"]
+Base = Literal["pinv", "wpinv", "eq17", "inverse"]
 Saturation = Literal["truncate", "scale"]
-BASES: tuple[str, ...] = ("pinv", "wpinv", "eq17")
+BASES: tuple[str, ...] = ("pinv", "wpinv", "eq17", "inverse")
 SATURATIONS: tuple[str, ...] = ("truncate", "scale")
 
 
@@ -39,11 +40,31 @@ def thrust_map(effectiveness: np.ndarray, weights: np.ndarray, base: Base) -> np
         return np.broadcast_to(np.linalg.pinv(b), (*w.shape[:-1], *b.T.shape))
     if base == "wpinv":
         return np.linalg.pinv(b * w[..., None, :])
+    if base == "inverse":
+        rows = w.reshape(-1, w.shape[-1])
+        maps = np.stack([inverse_map(b, row) for row in rows])
+        return maps.reshape(*w.shape[:-1], *b.T.shape)
     if base == "eq17":
         inverse_weights = np.divide(1.0, w, out=np.zeros_like(w), where=w > 0.0)  # W^+
         b_w_inv = b * inverse_weights[..., None, :]  # B W^-1
         return np.swapaxes(b_w_inv, -1, -2) @ np.linalg.pinv(b_w_inv @ b.T)
     raise OptionError(f"unknown pseudo-inverse base {base!r}; choose one of {', '.join(BASES)}")
+
+
+def inverse_map(effectiveness: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Eq. 13 as a map: delete the dead columns of B W and invert the square rest, T_live = B_i^-1 tau.
+
+    Where the live thrusters outnumber the DOFs (or have lost rank) the reduced system is solved in the
+    least-norm sense instead. Either way the answer equals ``wpinv``'s: the Moore-Penrose inverse of a
+    matrix with zero columns has zero rows there, and that of a non-singular square matrix is its inverse,
+    so Eq. 13 is the special case of Eq. 16's pseudo-inverse (the tests pin this down).
+    """
+    alive = weights > 0.0
+    reduced = effectiveness[:, alive] * weights[alive]
+    square = reduced.shape[0] == reduced.shape[1] and np.linalg.matrix_rank(reduced) == reduced.shape[0]
+    result = np.zeros(effectiveness.T.shape)
+    result[alive] = np.linalg.inv(reduced) if square else np.linalg.pinv(reduced)
+    return result
 
 
 def truncate(thrust: np.ndarray) -> np.ndarray:
@@ -82,7 +103,7 @@ def _check_saturation(saturation: str) -> None:
 
 
 class PseudoInverse(Allocator):
-    """``pinv``, ``wpinv``, ``wpinv-eq17``, ``truncate``, ``scale``: a linear map, then saturation.
+    """``pinv``, ``wpinv``, ``wpinv-eq17``, ``inverse``, ``truncate``, ``scale``: a map, then saturation.
 
     The map is built once per weight vector (an LRU, see ``allocators.cache``); batches
     group rows by their weight vector, so the work is one matrix product per distinct weight pattern.
@@ -126,38 +147,3 @@ class PseudoInverse(Allocator):
         deficient = rank_deficient(self.effectiveness, patterns) & (self.base != "pinv")
         status = _labelled(status, deficient[which.ravel()])
         return BatchSolution(thrust, status.astype(object), np.zeros(len(demands), dtype=int))
-
-
-class Inverse(Allocator):
-    """``inverse``: Eq. 13 for dead thrusters, then truncation (default) or scaling.
-
-    The dead columns of B are deleted and the square system B_i T = tau is solved (with the remaining
-    partial weights applied, B W). Where the live thrusters are more than the DOFs the reduced system is
-    solved in the least-norm sense. Either way the answer equals ``wpinv``'s: the Moore-Penrose inverse
-    of a matrix with zero columns has zero rows there, and that of a non-singular square matrix is its
-    inverse. Eq. 13 is thus the special case of Eq. 16's pseudo-inverse, which the tests pin down.
-    """
-
-    name = "inverse"
-
-    def __init__(
-        self,
-        effectiveness: np.ndarray | None = None,
-        *,
-        saturation: Saturation = "truncate",
-        tolerance: float = 1e-6,
-    ) -> None:
-        super().__init__(effectiveness, tolerance=tolerance)
-        _check_saturation(saturation)
-        self.saturation: Saturation = saturation
-
-    def _solve(self, demand: np.ndarray, weights: np.ndarray) -> Solution:
-        alive = weights > 0.0
-        reduced = self.effectiveness[:, alive] * weights[alive]
-        raw = np.zeros(self.thrusters)
-        if reduced.shape[0] == reduced.shape[1] and np.linalg.matrix_rank(reduced) == reduced.shape[0]:
-            raw[alive] = np.linalg.solve(reduced, demand)  # Eq. 13
-        else:
-            raw[alive] = np.linalg.lstsq(reduced, demand, rcond=None)[0]
-        thrust, status = saturate(raw, self.saturation)
-        return Solution(thrust, str(_labelled(status, rank_deficient(self.effectiveness, weights))))

@@ -49,7 +49,7 @@ import qpso
 from allocators.base import Allocator, BatchSolution, Solution
 from allocators.errors import EffectivenessError, OptionError
 from allocators.linf import RANK_TOL
-from allocators.pseudo_inverse import Inverse, PseudoInverse
+from allocators.pseudo_inverse import PseudoInverse
 
 Parametrisation = Literal["null-space", "penalty"]
 PARAMETRISATIONS: tuple[str, ...] = ("null-space", "penalty")
@@ -322,7 +322,7 @@ class Hybrid(Allocator):
         self, effectiveness: np.ndarray | None = None, *, tolerance: float = 1e-6, **options: object
     ) -> None:
         super().__init__(effectiveness, tolerance=tolerance)
-        self._inverse = Inverse(self.effectiveness, saturation="truncate", tolerance=tolerance)
+        self._inverse = PseudoInverse(self.effectiveness, base="inverse", tolerance=tolerance)
         self._wpinv = PseudoInverse(
             self.effectiveness, base="wpinv", saturation="truncate", tolerance=tolerance
         )

@@ -26,7 +26,11 @@ REGISTRY: dict[str, tuple[str, dict[str, Any], str]] = {
     ),
     "truncate": ("allocators.pseudo_inverse:PseudoInverse", {"saturation": "truncate"}, "T-approximation"),
     "scale": ("allocators.pseudo_inverse:PseudoInverse", {"saturation": "scale"}, "S-approximation"),
-    "inverse": ("allocators.pseudo_inverse:Inverse", {}, "Eq. 13: dead columns deleted, square inverse"),
+    "inverse": (
+        "allocators.pseudo_inverse:PseudoInverse",
+        {"base": "inverse"},
+        "Eq. 13: dead columns deleted, square inverse",
+    ),
     "linf": ("allocators.linf:Linf", {}, "exact min-l-inf: closed form / LP, direction-preserving"),
     "direct": ("allocators.direct:DirectAllocation", {}, "Durham's direct allocation (QCAT dir_alloc)"),
     "qpso-1d": ("allocators.qpso_based:Qpso1D", {}, "Eq. 23: QPSO over one free thruster"),
