@@ -14,17 +14,13 @@ from plant.layouts import LAYOUTS, attainable_demands, random_weights
 QP_ALLOCATORS = {"qp": {}, "qp-osqp": {}, "casadi": {"problem": "qp"}}
 
 
-#: Large enough that the slack's bias |tau| / (rho sigma_min^2) stays below 1e-6 on attainable demands.
-EXACT_RHO = 1e9
-
-
 def qp_backends(effectiveness: np.ndarray | None, **options: float) -> dict[str, allocators.Allocator]:
     return {name: allocators.create(name, effectiveness, **o, **options) for name, o in QP_ALLOCATORS.items()}
 
 
 @pytest.mark.parametrize("layout", list(LAYOUTS))
 def test_qp_backends_meet_attainable_demands_with_the_least_2_norm_thrust(layout):
-    """At rho = 1e9 every backend meets B W T = tau to 1e-6; where the weighted pseudo-inverse
+    """At the default rho, polished, every backend meets B W T = tau to 1e-6; where the weighted pinv
     (Eq. 16) is inside the bounds it is the answer; elsewhere the three solvers agree with each other.
 
     OSQP (ADMM) may stop unsolved on degenerate demands (a unique solution on a bound): it then falls back
@@ -34,7 +30,7 @@ def test_qp_backends_meet_attainable_demands_with_the_least_2_norm_thrust(layout
     rng = np.random.default_rng(99)
     weights = random_weights(effectiveness.shape[1], 200, rng, max_dead=1)
     demands = attainable_demands(effectiveness, weights, rng)
-    backends = qp_backends(effectiveness, rho=EXACT_RHO)
+    backends = qp_backends(effectiveness)
     pseudo_inverse = thrust_map(effectiveness, weights, "wpinv")
     inside = fallbacks = 0
     for demand, w, pinv in zip(demands, weights, pseudo_inverse, strict=True):
@@ -57,18 +53,21 @@ def test_qp_backends_meet_attainable_demands_with_the_least_2_norm_thrust(layout
     assert fallbacks <= 0.01 * len(demands) * len(backends)
 
 
-def test_finite_rho_gives_damped_least_squares_not_an_exact_solution():
-    """Where no bound is active the QP's answer is A^T (A A^T + I / rho)^-1 tau (A = B W) exactly, which
-    misses tau by ~|tau| / (rho sigma_min^2): at the default rho = 1e6 by more than the 1e-6 tolerance."""
+def test_the_polish_removes_the_slack_bias_of_a_finite_rho():
+    """Where no bound is active the raw QP answer is A^T (A A^T + I / rho)^-1 tau (A = B W), which misses
+    tau by ~|tau| / (rho sigma_min^2): at the default rho = 1e6 by more than the 1e-6 tolerance. The
+    active-set polish of ``SlackQP.thrust`` lands on A^+ tau exactly, and the demand is met."""
     effectiveness = allocators.ODIN_EFFECTIVENESS
     demand, weights = np.array([0.2, -0.1, 0.15]), np.array([0.5, 1.0, 0.4, 0.8])
     a = effectiveness * weights
     damped = a.T @ np.linalg.solve(a @ a.T + np.eye(3) / 1e6, demand)
-    assert np.max(np.abs(damped)) < 1.0
+    assert 1e-6 < np.max(np.abs(a @ damped - demand)) < 1e-4
+    exact = np.linalg.pinv(a) @ demand
+    assert np.max(np.abs(exact)) < 1.0
     for name, backend in qp_backends(effectiveness).items():
         result = backend.allocate(demand, weights)
-        np.testing.assert_allclose(result.thrust, damped, atol=1e-9, err_msg=name)
-        assert 1e-6 < np.max(np.abs(result.unallocated)) < 1e-4 and not result.feasible, name
+        np.testing.assert_allclose(result.thrust, exact, atol=1e-9, err_msg=name)
+        assert result.feasible, name
 
 
 @pytest.mark.parametrize("layout", list(LAYOUTS))
@@ -95,7 +94,7 @@ def test_osqp_iteration_limit_falls_back_to_linf_in_bounds():
 
 def test_osqp_weight_change_updates_the_matrix_in_place():
     """The same solver object serves a fault pattern, then the healthy one: both answers are right."""
-    allocator = allocators.create("qp-osqp", rho=EXACT_RHO)
+    allocator = allocators.create("qp-osqp")
     demand = np.array([0.1, 0.05, -0.1])
     for weights in ([0.0, 1, 0.5, 1], [1, 1, 1, 1], [0.0, 1, 0.5, 1]):
         expected = thrust_map(allocators.ODIN_EFFECTIVENESS, np.array(weights), "wpinv") @ demand

@@ -159,4 +159,4 @@ class Casadi(Allocator):
         x, status, iterations = qp.solve()
         if x is None:
             return linf_fallback(self._linf.plan(weights), demand, f"casadi {self.plugin} {status}")
-        return Solution(self.qp.thrust(x, weights), "optimal", iterations)
+        return Solution(self.qp.thrust(x, weights, demand), "optimal", iterations)

@@ -83,4 +83,4 @@ class QpOsqp(Allocator):
         result = self._solver.solve(raise_error=False)
         if result.info.status_val != osqp.SolverStatus.OSQP_SOLVED:
             return linf_fallback(self._linf.plan(weights), demand, f"osqp {result.info.status}")
-        return Solution(self.qp.thrust(result.x, weights), "optimal", int(result.info.iter))
+        return Solution(self.qp.thrust(result.x, weights, demand), "optimal", int(result.info.iter))

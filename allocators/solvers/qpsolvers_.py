@@ -57,4 +57,4 @@ class QpSolvers(Allocator):
         if x is None:
             failure = f"qpsolvers {self.solver} found no solution"
             return linf_fallback(self._linf.plan(weights), demand, failure)
-        return Solution(self.qp.thrust(x, weights), "optimal")
+        return Solution(self.qp.thrust(x, weights, demand), "optimal")

@@ -13,15 +13,15 @@ the exact min ||T||^2 s.t. B W T = tau, |T_i| <= 1 (Eq. 16's weighted pseudo-inv
 bounds), but the QP grows ill-conditioned where the slack is large. Measured on Odin, a 6 x 3 and an
 8 x 6 layout with random faults:
 
-* rho = 1e6 (the default): attainable demands are missed by up to ~1.3e-5, more than the 1e-6
-  ``tolerance`` that decides ``feasible``, so such allocations report ``feasible`` False; DAQP, OSQP and
-  qpOASES agree to ~1e-8 on unattainable demands.
+* rho = 1e6 (the default): the raw solution misses attainable demands by up to ~1.3e-5, more than the
+  1e-6 ``tolerance`` that decides ``feasible``; the polish of :meth:`SlackQP.thrust` removes that
+  residual wherever the active set is right. DAQP, OSQP and qpOASES agree to ~1e-8 on unattainable
+  demands.
 * rho = 1e9-1e10: attainable demands are met to ~1e-8-1e-9, but on unattainable ones DAQP returns no
   solution for 35-45% of them (at 1e10) and OSQP's "solved" answers differ from the others' by up to 0.6
   in T (at >= 1e8): the min ||T||^2 part is lost next to rho ||sigma||^2.
 
-So pick rho for the use: the default for robustness, ``rho=1e9`` where exactness on attainable demands
-matters more.
+So the default keeps rho moderate for robustness and recovers exactness by the polish.
 """
 
 from __future__ import annotations
@@ -34,6 +34,8 @@ from allocators.errors import OptionError
 
 #: The default slack penalty rho (see the module docstring for the trade-off).
 SLACK_PENALTY = 1e6
+#: A polished thrust counts as meeting the demand when max_j |tau_j - (B W T)_j| is below this.
+POLISHED = 1e-12
 
 
 @dataclass(frozen=True)
@@ -70,8 +72,40 @@ class SlackQP:
         free = np.full(self.dofs, np.inf)
         return np.concatenate([-alive, -free]), np.concatenate([alive, free])
 
-    def thrust(self, x: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        """T out of a solver's x, projected on its bounds: solvers meet them only to their tolerance
-        (OSQP ~1e-10, qpOASES too with equal bounds), and a dead thruster must get exactly 0."""
+    def thrust(self, x: np.ndarray, weights: np.ndarray, demand: np.ndarray) -> np.ndarray:
+        """T out of a solver's x: projected on its bounds, then polished onto B W T = tau if it can be.
+
+        Solvers meet the bounds only to their tolerance (OSQP ~1e-10, qpOASES too with equal bounds) and a
+        dead thruster must get exactly 0, hence the clip. The polish is an active-set step: with the
+        saturated thrusters held, the free ones F move by A_F^+ (tau - A T). The penalty's stationarity
+        puts T_F in the row space of A_F, so where the active set is right this lands exactly on the
+        hard-constrained optimum min ||T||^2 s.t. B W T = tau (the residual of order 1 / rho is gone). A
+        step that leaves the bounds is clipped and the step repeated with the new active set, at most m
+        times. The result is kept only if it meets the demand; an unattainable demand keeps the QP's
+        compromise.
+        """
         alive = (weights > 0.0).astype(float)
-        return np.clip(x[: self.thrusters], -alive, alive)
+        effective = self.effectiveness * weights
+        solved = np.clip(x[: self.thrusters], -alive, alive)
+        thrust = solved
+        for _ in range(self.thrusters):
+            residual = demand - effective @ thrust
+            if np.abs(residual).max() <= POLISHED:
+                return thrust
+            free = (alive > 0.0) & (np.abs(thrust) < 1.0 - 1e-9)
+            if not free.any():
+                break
+            thrust = thrust.copy()
+            thrust[free] += _least_norm_step(effective[:, free], residual)
+            thrust = np.clip(thrust, -alive, alive)
+        return thrust if np.abs(demand - effective @ thrust).max() <= POLISHED else solved
+
+
+def _least_norm_step(rows: np.ndarray, residual: np.ndarray) -> np.ndarray:
+    """A^+ r for A of full row rank via the normal equations A^T (A A^T)^-1 r; least squares otherwise."""
+    if rows.shape[1] >= rows.shape[0]:
+        try:
+            return rows.T @ np.linalg.solve(rows @ rows.T, residual)
+        except np.linalg.LinAlgError:
+            pass
+    return np.linalg.lstsq(rows, residual, rcond=None)[0]
