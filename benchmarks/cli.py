@@ -1,4 +1,5 @@
-"""``auv-alloc``: the allocators from the command line (list, allocate, tables, bench).
+"""``auv-alloc``: the allocators and the paper from the command line (list, allocate, tables, bench,
+simulate, reproduce).
 
 A subcommand is a function ``(args) -> exit code`` registered with :func:`subcommand`, which also takes
 the function that adds the subcommand's own arguments; :func:`main` builds the parser from the
@@ -18,12 +19,15 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
+import pandas as pd
 
 import allocators
+import controllers
 from allocators.registry import allocator_class
-from benchmarks import plots, runner, summary, tables
+from benchmarks import experiments, runner, tables
 from benchmarks.cases import ODIN, Layout, build_cases
-from benchmarks.markdown import cell_text, fixed, markdown_table
+from benchmarks.markdown import cell_text, markdown_table
+from closedloop import scenarios
 
 #: Exceptions that are the user's to fix: reported in one line, without a traceback.
 EXPECTED_ERRORS: tuple[type[BaseException], ...] = (
@@ -156,17 +160,10 @@ def _tables_arguments(parser: argparse.ArgumentParser) -> None:
 @subcommand("tables", "Tables 1 and 2 of the paper next to ours", _tables_arguments)
 def paper_tables(args: argparse.Namespace) -> int:
     frame = tables.paper_tables()
-    for table in tables.PUBLISHED:
-        rows = frame[frame["table"] == table.name].drop(columns="table")
-        weights = " ".join(f"{w:g}" for w in table.weights)
-        print(f"{table.name}: tau = {cell_text(table.demand)}, W = diag({weights})\n")
-        print(markdown_table(rows, formats={"paper": fixed, "ours": fixed}) + "\n")
+    print(tables.paper_tables_markdown(frame))
     if args.out is not None:
-        path = Path(args.out) / "paper_tables.csv"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        text = frame.assign(**{c: frame[c].map(lambda v: cell_text(v, digits=8)) for c in ("paper", "ours")})
-        text.to_csv(path, index=False)
-        print(f"wrote {path}")
+        for path in experiments.write_tables(frame, args.out):
+            print(f"wrote {path}")
     return 0
 
 
@@ -202,22 +199,100 @@ def bench(args: argparse.Namespace) -> int:
         cases, names, jobs=args.jobs, scheduler=args.scheduler, results_dir=out, resume=args.resume
     )
     wall = time.perf_counter() - start
-    sweep.results.to_csv(out / "results.csv", index=False)
-    overall = summary.summarise(sweep.results)
-    by_kind = summary.summarise(sweep.results, within=("kind",))
-    overall.to_csv(out / "summary.csv", index=False)
-    by_kind.to_csv(out / "summary_by_kind.csv", index=False)
-    report = f"{markdown_table(overall)}\n\nBy demand kind:\n\n{markdown_table(by_kind)}\n"
-    (out / "summary.md").write_text(report)
-    print(markdown_table(overall))
-    odin_rows = sweep.results[sweep.results["layout"] == ODIN.name]
-    if args.plots and len(odin_rows):
-        for path in plots.plot_all(odin_rows, out / "plots", slice_weights=tables.TABLE_1.weights):
-            print(f"wrote {path}")
+    written = experiments.write_benchmark(sweep.results, out, draw=args.plots)
+    print(markdown_table(pd.read_csv(out / "summary.csv")))
+    for path in written[4:]:
+        print(f"wrote {path}")
     print(
         f"{len(sweep.results)} rows, {len(sweep.computed)} chunks computed, {len(sweep.reused)} reused, "
         f"wall time {wall:.1f} s; results in {out}"
     )
+    return 0
+
+
+# -- simulate ---------------------------------------------------------------------------------------
+
+#: The metrics ``simulate`` prints (all of them go to metrics.csv).
+PRINTED_METRICS = (
+    "rms_position_error",
+    "max_position_error",
+    "time_to_band",
+    "peak_thrust",
+    "unmet_fraction",
+)
+
+
+def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", choices=scenarios.names(), help="Sec. 5.1, 5.2 or 5.3")
+    parser.add_argument(
+        "--allocator",
+        metavar="NAME",
+        help=f"default: {experiments.PAPER_ALLOCATOR} with fault accommodation (FA), "
+        f"{experiments.UNACCOMMODATED_ALLOCATOR} without",
+    )
+    parser.add_argument(
+        "--controller",
+        choices=controllers.names(),
+        help="default: cascaded on circle / sinusoid, all four on comparison",
+    )
+    parser.add_argument("--no-fa", dest="accommodated", action="store_false", help="only the run without FA")
+    parser.add_argument(
+        "--compare",
+        action="store_true",
+        help=f"with FA through each of {', '.join(experiments.COMPARED_ALLOCATORS)}",
+    )
+    parser.add_argument("--duration", type=float, metavar="S", help="seconds (default: the paper's)")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--out", metavar="DIR", required=True, help="output directory")
+
+
+@subcommand("simulate", "a Sec. 5 scenario: time series, metrics, Figs. 9-15", _simulate_arguments)
+def simulate(args: argparse.Namespace) -> int:
+    specs = experiments.figure_runs(
+        args.scenario,
+        allocator=args.allocator,
+        controller=args.controller,
+        accommodated=args.accommodated,
+        compare=args.compare,
+        duration=args.duration,
+    )
+    runs = experiments.by_label(specs, experiments.simulate_runs(specs, args.jobs))
+    written = experiments.write_scenario(args.scenario, runs, args.out)
+    table = experiments.metrics_table(runs)
+    print(markdown_table(table[["label", *PRINTED_METRICS]]))
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+# -- reproduce --------------------------------------------------------------------------------------
+
+#: ``--quick``: every run this long [s], and the benchmark on the paper's two demands only.
+QUICK_DURATION = 3.0
+QUICK_CASES = ("odin/table-*/paper",)
+
+
+def _reproduce_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", metavar="DIR", required=True, help="output directory")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"{QUICK_DURATION:g} s runs and the paper's two demands (a smoke test, not the paper)",
+    )
+
+
+@subcommand("reproduce", "the whole paper: Tables 1-2, Figs. 9-15, benchmark, index", _reproduce_arguments)
+def reproduce(args: argparse.Namespace) -> int:
+    result = experiments.reproduce(
+        args.out,
+        jobs=args.jobs,
+        duration=QUICK_DURATION if args.quick else None,
+        case_patterns=QUICK_CASES if args.quick else None,
+    )
+    for path in result.files:
+        print(f"wrote {path}")
+    print(f"{len(result.files)} files in {result.seconds:.1f} s; start at {result.files[-1]}")
     return 0
 
 

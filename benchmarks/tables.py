@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 import allocators
+from benchmarks.markdown import cell_text, fixed, markdown_table
 
 
 @dataclass(frozen=True)
@@ -107,3 +108,14 @@ def compare_table(
 def paper_tables(comparisons: tuple[tuple[str, str], ...] = COMPARISONS) -> pd.DataFrame:
     """Tables 1 and 2 stacked, in the layout of :func:`compare_table`."""
     return pd.concat([compare_table(table, comparisons) for table in PUBLISHED], ignore_index=True)
+
+
+def paper_tables_markdown(frame: pd.DataFrame) -> str:
+    """:func:`paper_tables`' rows as markdown, one table per paper table under its tau and W."""
+    sections = []
+    for table in PUBLISHED:
+        rows = frame[frame["table"] == table.name].drop(columns="table")
+        weights = " ".join(f"{w:g}" for w in table.weights)
+        heading = f"{table.name}: tau = {cell_text(table.demand)}, W = diag({weights})"
+        sections.append(f"{heading}\n\n{markdown_table(rows, formats={'paper': fixed, 'ours': fixed})}\n")
+    return "\n".join(sections)

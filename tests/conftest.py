@@ -1,9 +1,14 @@
-"""Hypothesis profiles: ``ci`` (default, what CI runs) and ``long`` (HYPOTHESIS_PROFILE=long, on demand)."""
+"""Hypothesis profiles: ``ci`` (default, what CI runs) and ``long`` (HYPOTHESIS_PROFILE=long, on demand);
+the one quick reproduction of the paper that test_cli and test_experiments share."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
+from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, settings
 
 settings.register_profile(
@@ -13,3 +18,15 @@ settings.register_profile(
     "long", max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+@pytest.fixture(scope="session")
+def quick_reproduction(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, str]:
+    """``auv-alloc reproduce --quick`` once per session: (output directory, exit code, stdout)."""
+    from benchmarks import cli
+
+    out = tmp_path_factory.mktemp("reproduce")
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        code = cli.main(["reproduce", "--quick", "--out", str(out)])
+    return out, code, printed.getvalue()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 
 import pandas as pd
 import pytest
@@ -81,6 +82,13 @@ def test_tables_prints_the_papers_numbers_next_to_ours_and_writes_csv(capsys, tm
         (["frobnicate"], "invalid choice"),
         (["bench", "--allocators", "nope", "--out", "/tmp/unused"], "unknown allocator 'nope'"),
         (["bench", "--cases", "nowhere/*", "--out", "/tmp/unused"], "no case id matches"),
+        (["simulate", "spiral", "--out", "/tmp/unused"], "invalid choice: 'spiral'"),
+        (["simulate", "circle", "--allocator", "nope", "--out", "/tmp/unused"], "unknown allocator 'nope'"),
+        (["simulate", "circle", "--controller", "pid", "--out", "/tmp/unused"], "invalid choice: 'pid'"),
+        (["simulate", "circle", "--duration", "0", "--out", "/tmp/unused"], "duration must be positive"),
+        (["simulate", "comparison", "--no-fa", "--out", "/tmp/unused"], "has no fault"),
+        (["simulate", "circle"], "required: --out"),
+        (["reproduce", "--jobs", "0", "--out", "/tmp/unused"], "jobs must be at least 1"),
     ],
 )
 def test_bad_input_is_one_line_on_stderr_with_a_nonzero_exit_code(capsys, argv, message):
@@ -139,3 +147,45 @@ def test_a_new_subcommand_is_one_registered_function(capsys, monkeypatch):
 
     code, out, _ = run(capsys, "echo", "--times", "2")
     assert code == 0 and out.split() == ["hello", "hello"]
+
+
+def test_simulate_writes_both_runs_of_the_circle_their_metrics_and_figs_9_to_11(capsys, tmp_path):
+    argv = ["simulate", "circle", "--allocator", "linf", "--duration", "3", "--out", str(tmp_path)]
+    code, out, _ = run(capsys, *argv)
+    assert code == 0
+    table_rows = [line.split("|")[1].strip() for line in out.splitlines() if line.startswith("| with")]
+    assert table_rows == ["with FA (linf)", "without FA (pinv)"]
+    names = sorted(path.name for path in tmp_path.iterdir())
+    assert names == [
+        "fig09_circle_tracking.png",
+        "fig10_circle_errors.png",
+        "fig11_circle_thrusts.png",
+        "metrics.csv",
+        "with-fa-linf.csv",
+        "without-fa-pinv.csv",
+    ]
+    assert all(f"wrote {tmp_path / name}" in out for name in names)
+    assert len(pd.read_csv(tmp_path / "without-fa-pinv.csv")) == 300  # 3 s at dt = 0.01 s
+    metrics = pd.read_csv(tmp_path / "metrics.csv")
+    assert metrics["fault_accommodation"].tolist() == [True, False]
+
+
+def test_simulate_comparison_with_one_controller_draws_fig_15(capsys, tmp_path):
+    argv = ["simulate", "comparison", "--controller", "adaptive", "--duration", "1", "--out", str(tmp_path)]
+    code, _, _ = run(capsys, *argv)
+    assert code == 0
+    assert sorted(path.name for path in tmp_path.iterdir()) == [
+        "adaptive.csv",
+        "fig15_comparison.png",
+        "metrics.csv",
+    ]
+
+
+def test_reproduce_lists_every_file_it_wrote_and_the_time(quick_reproduction):
+    out, code, printed = quick_reproduction
+    assert code == 0
+    listed = [line.removeprefix("wrote ") for line in printed.splitlines() if line.startswith("wrote ")]
+    on_disk = sorted(str(path) for path in out.rglob("*") if path.is_file())
+    assert sorted(listed) == on_disk and listed[-1] == str(out / "index.md")
+    summary = rf"^{len(listed)} files in \d+\.\d s; start at {re.escape(str(out / 'index.md'))}$"
+    assert re.search(summary, printed, re.MULTILINE)
