@@ -19,12 +19,11 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
-import pandas as pd
 
 import allocators
 import controllers
 from allocators.registry import allocator_class
-from benchmarks import experiments, runner, tables
+from benchmarks import experiments, runner, summary, tables
 from benchmarks.cases import ODIN, Layout, build_cases
 from benchmarks.markdown import cell_text, markdown_table
 from closedloop import scenarios
@@ -199,9 +198,8 @@ def bench(args: argparse.Namespace) -> int:
         cases, names, jobs=args.jobs, scheduler=args.scheduler, results_dir=out, resume=args.resume
     )
     wall = time.perf_counter() - start
-    written = experiments.write_benchmark(sweep.results, out, draw=args.plots)
-    print(markdown_table(pd.read_csv(out / "summary.csv")))
-    for path in written[4:]:
+    print(markdown_table(summary.summarise(sweep.results)))
+    for path in experiments.write_benchmark(sweep.results, out, draw=args.plots):
         print(f"wrote {path}")
     print(
         f"{len(sweep.results)} rows, {len(sweep.computed)} chunks computed, {len(sweep.reused)} reused, "
