@@ -19,7 +19,7 @@ import math
 import multiprocessing
 import re
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -59,32 +59,6 @@ class RunSpec:
     controller: str = "cascaded"
     fault_accommodation: bool = True
     duration: float | None = None  # None: the scenario's own
-
-
-@dataclass(frozen=True)
-class Figure:
-    """One of Figs. 9-15: its number, file name and title, and the closedloop.plots function that draws it."""
-
-    number: int
-    file: str
-    title: str
-    draw: Callable[[Runs, Path, str], list[Path]]
-
-
-#: Each scenario's figures, numbered as in the paper.
-FIGURES: dict[str, tuple[Figure, ...]] = {
-    "circle": (
-        Figure(9, "fig09_circle_tracking.png", "Circle (Sec. 5.1)", figures.plot_tracking),
-        Figure(10, "fig10_circle_errors.png", "Circle: tracking errors", figures.plot_errors),
-        Figure(11, "fig11_circle_thrusts.png", "Circle: normalised thrusts", figures.plot_thrusts),
-    ),
-    "sinusoid": (
-        Figure(12, "fig12_sinusoid_tracking.png", "Sinusoid (Sec. 5.2)", figures.plot_tracking),
-        Figure(13, "fig13_sinusoid_errors.png", "Sinusoid: tracking errors", figures.plot_errors),
-        Figure(14, "fig14_sinusoid_thrusts.png", "Sinusoid: normalised thrusts", figures.plot_thrusts),
-    ),
-    "comparison": (Figure(15, "fig15_comparison.png", "Sec. 5.3: controllers", figures.plot_comparison),),
-}
 
 
 # -- which runs a scenario's figures need --------------------------------------------------------------
@@ -189,7 +163,7 @@ def metrics_table(runs: Runs) -> pd.DataFrame:
 
 
 def write_scenario(scenario: str, runs: Runs, directory: str | Path) -> list[Path]:
-    """``<slug(label)>.csv`` per run, ``metrics.csv`` and the scenario's figures (:data:`FIGURES`)."""
+    """``<slug(label)>.csv`` per run, ``metrics.csv`` and the scenario's figures (``PAPER_FIGURES``)."""
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     written = []
@@ -200,9 +174,7 @@ def write_scenario(scenario: str, runs: Runs, directory: str | Path) -> list[Pat
     path = out / "metrics.csv"
     metrics_table(runs).to_csv(path, index=False)
     written.append(path)
-    for figure in FIGURES[scenario]:
-        written += figure.draw(runs, out / figure.file, figure.title)
-    return written
+    return written + figures.scenario_figures(scenario, runs, out)
 
 
 # -- tables and the benchmark ---------------------------------------------------------------------------
@@ -422,7 +394,11 @@ def index_markdown(
     for scenario, scenario_runs in runs.items():
         produced = {path.name: path for path in files if path.parent.name == scenario}
         lines += [f"## {SECTIONS[scenario]}", "", scenarios.get(scenario).description + ".", ""]
-        lines += [image(produced[figure.file]) for figure in FIGURES[scenario] if figure.file in produced]
+        lines += [
+            image(produced[figure.file])
+            for figure in figures.PAPER_FIGURES[scenario]
+            if figure.file in produced
+        ]
         lines += ["", "What the paper says:", ""]
         for where, quote in CLAIMS[scenario]:
             lines += [f'> "{quote}" ({where})', ""]
@@ -482,7 +458,7 @@ def reproduce(
     """
     start = time.perf_counter()
     out = Path(directory)
-    plan = {s: figure_runs(s, compare=s != "comparison", duration=duration) for s in FIGURES}
+    plan = {s: figure_runs(s, compare=s != "comparison", duration=duration) for s in figures.PAPER_FIGURES}
     flat = [spec for specs in plan.values() for spec in specs]
     results = dict(zip(flat, simulate_runs(flat, jobs), strict=True))
     runs = {s: {spec.label: results[spec] for spec in specs} for s, specs in plan.items()}
