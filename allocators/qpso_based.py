@@ -201,8 +201,10 @@ class Qpso1D(_QpsoAllocator):
     Works for any layout whose live effective matrix B W has a 1-D null space (Odin with every thruster
     alive); the free thruster is chosen per row by :class:`OneParameterForm`. Eq. 23 as printed divides by
     w_2, w_3, w_4 (and the text's condition "w_1, w_3, w_4 != 0" names the wrong weights); choosing j by the
-    null vector never divides by zero. Any other null-space dimension raises :class:`EffectivenessError`:
-    use ``qpso``. T_j is searched in [-r, r] (module docstring).
+    null vector never divides by zero. When dead thrusters leave a unique solution (Odin with one thruster
+    dead: Eq. 13) there is nothing to search and that solution is returned. A layout whose B has a null
+    space of another dimension raises :class:`EffectivenessError`: use ``qpso``. T_j is searched in
+    [-r, r] (module docstring).
     """
 
     name = "qpso-1d"
@@ -219,6 +221,10 @@ class Qpso1D(_QpsoAllocator):
     def _search(self, effective: np.ndarray, demands: np.ndarray) -> SearchResult:
         solutions = AffineSolutions.build(effective, demands)
         dimension = solutions.null.shape[2]
+        if dimension == 0:  # dead thrusters left a unique solution (Eq. 13): nothing to search
+            return _rank_note(
+                solutions, _within_bounds(solutions.particular, np.zeros(len(demands), dtype=int))
+            )
         if dimension != 1:
             raise EffectivenessError(
                 f"qpso-1d (Eq. 23) needs a 1-D null space of the live B W; with these weights it has "

@@ -185,8 +185,6 @@ def test_thrust_is_bounded_and_consistent_for_any_demand_and_weights(name, optio
     rows = 200
     demands = rng.normal(size=(rows, 3)) * rng.choice([1e-9, 0.1, 0.5, 3.0], size=(rows, 1))
     weights = rng.choice([0.0, 0.3, 0.7, 1.0], size=(rows, 4))
-    if name == "qpso-1d":  # Eq. 23 needs every Odin thruster alive (see the refusal test below)
-        weights[weights == 0.0] = 0.5
     allocator = allocators.create(name, seed=12, **options)
     batch = allocator.allocate_many(demands, weights)
     single = [allocator.allocate(d, w) for d, w in zip(demands[:20], weights[:20], strict=True)]
@@ -256,9 +254,13 @@ def test_stagnation_option_stops_the_search_early():
     assert np.max(np.abs(result.thrust)) == pytest.approx(0.826667, abs=1e-3)
 
 
-def test_qpso_1d_refuses_dead_thrusters_on_odin_and_points_to_qpso():
-    with pytest.raises(EffectivenessError, match="'qpso'"):
-        allocators.create("qpso-1d").allocate([0.1, 0.1, 0.1], [0, 1, 1, 1])
+def test_qpso_1d_with_a_dead_odin_thruster_returns_eq13s_unique_solution_without_searching():
+    tau = np.array([0.1, 0.1, 0.1])
+    result = allocators.create("qpso-1d").allocate(tau, [0, 1, 1, 1])
+    assert result.status == "optimal" and result.iterations == 0
+    expected = np.linalg.solve(allocators.ODIN_EFFECTIVENESS[:, 1:], tau)
+    np.testing.assert_allclose(result.thrust[1:], expected, atol=1e-15)
+    assert result.thrust[0] == 0.0
 
 
 def test_qpso_1d_refuses_a_layout_whose_null_space_is_not_one_dimensional():
