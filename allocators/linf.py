@@ -23,6 +23,7 @@ on the range of A (the controllable part); status ``rank-deficient``; the rest i
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -246,6 +247,21 @@ class LinfPlan:
 def linf_fallback(plan: LinfPlan, demand: np.ndarray, failure: str) -> Solution:
     """The whole ``linf`` answer for a solver that failed (e.g. a QP backend), reported as a fallback."""
     return plan.solve(demand, lambda same, tau: same.fallback(tau, failure))
+
+
+def linf_optimum(effectiveness: np.ndarray, weights: np.ndarray, demand: np.ndarray) -> float:
+    """t* = min ||T||_inf s.t. B W T = tau, without the bounds: tau is attainable exactly when t* <= 1.
+
+    ``inf`` where tau leaves the range of B W (a fault cost a DOF), so no thrust reaches it.
+    """
+    plan = LinfPlan.build(effectiveness, np.asarray(weights, dtype=float))
+    tau = np.asarray(demand, dtype=float)
+    reachable = plan.controllable(tau) if plan.range_basis.shape[1] else np.zeros_like(tau)
+    if np.linalg.norm(reachable - tau) > 1e-9 * max(1.0, float(np.linalg.norm(tau))):
+        return math.inf
+    if not reachable.any():
+        return 0.0
+    return float(np.abs(plan.minimise(reachable)[0]).max(initial=0.0))
 
 
 def exact_linf(effectiveness: np.ndarray, weights: np.ndarray, demand: np.ndarray) -> Solution:

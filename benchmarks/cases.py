@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import fnmatch
 import itertools
-import math
 import zlib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -25,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from allocators import ODIN_EFFECTIVENESS
-from allocators.linf import LinfPlan, exact_linf
+from allocators.linf import LinfPlan, linf_optimum
 from allocators.validation import check_effectiveness
 from benchmarks.tables import PUBLISHED
 
@@ -101,26 +100,6 @@ class CaseSet:
         for case in self.cases:
             grouped.setdefault((case.layout, case.fault), []).append(case)
         return {key: tuple(cases) for key, cases in grouped.items()}
-
-
-def linf_optimum(effectiveness: np.ndarray, weights: np.ndarray, demand: np.ndarray) -> float:
-    """t* = min ||T||_inf s.t. B W T = tau, without the bounds; ``inf`` where no thrust reaches tau.
-
-    ``exact_linf`` returns T* itself when t* <= 1 and T* / t* otherwise (direction kept, so
-    B W T = tau / t*); in both cases t* = ||T||_inf ||tau|| / ||B W T||. A demand outside the range of
-    B W (a rank-deficient fault) is reached in no direction-preserving way: t* = inf.
-    """
-    tau = np.asarray(demand, dtype=float)
-    w = np.asarray(weights, dtype=float)
-    size = float(np.linalg.norm(tau))
-    if size == 0.0:
-        return 0.0
-    thrust = exact_linf(effectiveness, w, tau).thrust
-    achieved = effectiveness @ (w * thrust)
-    reach = float(np.linalg.norm(achieved))
-    if reach == 0.0 or np.linalg.norm(achieved * (size / reach) - tau) > 1e-9 * size:
-        return math.inf
-    return float(np.max(np.abs(thrust)) * size / reach)
 
 
 def _rng(seed: int, label: str) -> np.random.Generator:

@@ -20,7 +20,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 import allocators
-from benchmarks.cases import linf_optimum
+from allocators.linf import linf_optimum
 
 PathLike = str | os.PathLike[str]
 #: Axis labels of Odin's normalised demand (Eq. 12): surge force, sway force, yaw moment.

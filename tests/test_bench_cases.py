@@ -9,7 +9,8 @@ import pytest
 from scipy.optimize import linprog
 
 import allocators
-from benchmarks.cases import ODIN, Layout, build_cases, linf_optimum
+from allocators.linf import linf_optimum
+from benchmarks.cases import ODIN, Layout, build_cases
 
 SMALL = {"random_faults": 2, "random_demands": 4, "boundary": 3}
 
