@@ -7,7 +7,7 @@ import pytest
 import qpsolvers
 
 import allocators
-from allocators.errors import OptionError
+from allocators.errors import OptionError, SolverUnavailableError
 from allocators.pseudo_inverse import thrust_map
 from plant.layouts import LAYOUTS, attainable_demands, random_weights
 
@@ -118,3 +118,9 @@ def test_qp_solver_returning_none_falls_back_to_linf(monkeypatch):
 def test_non_positive_or_infinite_rho_raises_option_error(rho):
     with pytest.raises(OptionError, match="rho"):
         allocators.create("qp", rho=rho)
+
+
+def test_a_known_but_missing_qpsolvers_backend_names_its_install_command():
+    missing = next(name for name in ("gurobi", "mosek", "cvxopt") if name not in qpsolvers.available_solvers)
+    with pytest.raises(SolverUnavailableError, match="pip install"):
+        allocators.create("qp", solver=missing)

@@ -12,9 +12,23 @@ import numpy as np
 import qpsolvers
 
 from allocators.base import Allocator, Solution
-from allocators.errors import OptionError
+from allocators.errors import OptionError, SolverUnavailableError
 from allocators.linf import Linf, linf_fallback
 from allocators.solvers.slack_qp import SLACK_PENALTY, SlackQP
+
+#: Solvers qpsolvers supports that may be missing here -> the package that brings them.
+INSTALL: dict[str, str] = {
+    "cvxopt": "cvxopt",
+    "ecos": "ecos",
+    "gurobi": "gurobipy",
+    "mosek": "mosek",
+    "piqp": "piqp",
+    "proxqp": "proxsuite",
+    "qpalm": "qpalm",
+    "qpoases": "qpoases",
+    "qpswift": "qpSWIFT",
+    "quadprog": "quadprog",
+}
 
 
 class QpSolvers(Allocator):
@@ -36,6 +50,11 @@ class QpSolvers(Allocator):
         super().__init__(effectiveness, tolerance=tolerance)
         if solver not in qpsolvers.available_solvers:
             available = ", ".join(qpsolvers.available_solvers)
+            if solver in INSTALL:
+                raise SolverUnavailableError(
+                    f"qpsolvers knows {solver!r} but it is not installed here "
+                    f"(pip install {INSTALL[solver]}); available here: {available}"
+                )
             raise OptionError(f"qpsolvers has no solver {solver!r}; available here: {available}")
         self.solver = solver
         self.qp = SlackQP(self.effectiveness, float(rho))
