@@ -6,32 +6,13 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import linprog
 
 import allocators
 from allocators.linf import linf_optimum
 from benchmarks.cases import ODIN, Layout, build_cases
+from tests.oracles import linprog_linf
 
 SMALL = {"random_faults": 2, "random_demands": 4, "boundary": 3}
-
-
-def linprog_optimum(effectiveness, weights, demand) -> float:
-    """Independent oracle: min t s.t. B W T = tau, -t <= T_i <= t, by HiGHS."""
-    a = np.asarray(effectiveness) * np.asarray(weights)
-    k, m = a.shape
-    cost = np.r_[np.zeros(m), 1.0]
-    bounds_rows = np.block([[np.eye(m), -np.ones((m, 1))], [-np.eye(m), -np.ones((m, 1))]])
-    result = linprog(
-        cost,
-        A_ub=bounds_rows,
-        b_ub=np.zeros(2 * m),
-        A_eq=np.c_[a, np.zeros(k)],
-        b_eq=demand,
-        bounds=[(None, None)] * m + [(0, None)],
-        method="highs",
-    )
-    assert result.status == 0
-    return float(result.x[-1])
 
 
 def test_same_seed_gives_same_ids_and_demands():
@@ -85,7 +66,7 @@ def test_boundary_demands_have_linf_optimum_one_and_beyond_demands_1_2_by_an_ind
     for case in cases.cases:
         if case.kind in ("boundary", "beyond"):
             expected = 1.0 if case.kind == "boundary" else 1.2
-            oracle = linprog_optimum(ODIN.effectiveness, case.weights, case.demand)
+            oracle = linprog_linf(ODIN.effectiveness, case.weights, case.demand)
             assert oracle == pytest.approx(expected, abs=1e-8), case.id
             assert case.attainable == (case.kind == "boundary")
             checked += 1
@@ -94,7 +75,7 @@ def test_boundary_demands_have_linf_optimum_one_and_beyond_demands_1_2_by_an_ind
 
 def test_linf_optimum_matches_the_lp_on_grid_and_random_demands():
     for case in build_cases(**SMALL).cases[::7]:
-        oracle = linprog_optimum(ODIN.effectiveness, case.weights, case.demand)
+        oracle = linprog_linf(ODIN.effectiveness, case.weights, case.demand)
         assert case.linf_optimum == pytest.approx(oracle, abs=1e-9), case.id
 
 

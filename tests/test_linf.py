@@ -4,30 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.optimize import linprog
 
 import allocators
 from allocators.linf import breakpoint_linf, exact_linf
+from tests.oracles import linprog_linf
 
 B = allocators.ODIN_EFFECTIVENESS
-
-
-def lp_optimum(effective: np.ndarray, demand: np.ndarray) -> float:
-    """Independent oracle: min t s.t. A T = tau, -t <= T_i <= t (scipy HiGHS)."""
-    k, m = effective.shape
-    c = np.r_[np.zeros(m), 1.0]
-    a_ub = np.block([[np.eye(m), -np.ones((m, 1))], [-np.eye(m), -np.ones((m, 1))]])
-    result = linprog(
-        c,
-        A_ub=a_ub,
-        b_ub=np.zeros(2 * m),
-        A_eq=np.c_[effective, np.zeros(k)],
-        b_eq=demand,
-        bounds=[(None, None)] * m + [(0, None)],
-        method="highs",
-    )
-    assert result.status == 0
-    return float(result.fun)
 
 
 def test_breakpoint_closed_form_equals_dense_scan_of_the_line():
@@ -47,7 +29,7 @@ def test_linf_matches_linprog_on_random_odin_demands_and_weights():
     for _ in range(300):
         w = rng.uniform(0.1, 1.0, size=4)
         tau = rng.uniform(-0.5, 0.5, size=3)
-        optimum = lp_optimum(B * w, tau)
+        optimum = linprog_linf(B, w, tau)
         result = linf.allocate(tau, w)
         if optimum <= 1.0:
             assert result.feasible and result.status == "optimal"
@@ -64,7 +46,7 @@ def test_lp_path_for_a_two_dimensional_null_space_matches_linprog():
     linf = allocators.create("linf", effectiveness)
     for _ in range(100):
         tau = rng.normal(size=3) * 0.5
-        optimum = lp_optimum(effectiveness, tau)
+        optimum = linprog_linf(effectiveness, np.ones(5), tau)
         result = linf.allocate(tau)
         assert np.max(np.abs(result.thrust)) == pytest.approx(min(optimum, 1.0), abs=1e-7)
         np.testing.assert_allclose(result.achieved, tau / max(optimum, 1.0), atol=1e-9)

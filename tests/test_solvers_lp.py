@@ -4,34 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.optimize import linprog
 
 import allocators
 from allocators.errors import OptionError, SolverUnavailableError
 from plant.layouts import LAYOUTS, attainable_demands, random_weights
+from tests.oracles import linprog_linf
 from tests.test_paper_tables import TABLES
 
 #: Demands per layout in the agreement test: 1000 in all (the cvxpy and scipy calls dominate, ~2 ms each).
 DEMANDS = {"odin": 400, "planar-six": 300, "vectored-eight": 300}
 LP_ALLOCATORS = {"linf": {}, "linf-cvxpy": {}, "casadi": {"problem": "lp"}}
-
-
-def linprog_linf(effectiveness: np.ndarray, weights: np.ndarray, demand: np.ndarray) -> float:
-    """The oracle: min t s.t. B W T = tau, -t <= T_i <= t by scipy's HiGHS (dual simplex), nothing shared."""
-    k, m = effectiveness.shape
-    eye = np.eye(m)
-    result = linprog(
-        c=np.r_[np.zeros(m), 1.0],
-        A_ub=np.block([[eye, -np.ones((m, 1))], [-eye, -np.ones((m, 1))]]),
-        b_ub=np.zeros(2 * m),
-        A_eq=np.hstack([effectiveness * weights, np.zeros((k, 1))]),
-        b_eq=demand,
-        bounds=[(None, None)] * m + [(0, None)],
-        method="highs",
-        options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
-    )
-    assert result.status == 0, result.message
-    return float(result.fun)
 
 
 @pytest.mark.parametrize("layout", list(DEMANDS))
