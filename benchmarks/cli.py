@@ -240,7 +240,7 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"with FA through each of {', '.join(experiments.COMPARED_ALLOCATORS)}",
     )
     parser.add_argument("--duration", type=float, metavar="S", help="seconds (default: the paper's)")
-    parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--jobs", type=int, help="worker processes (default: all cores)")
     parser.add_argument("--out", metavar="DIR", required=True, help="output directory")
 
 
@@ -272,7 +272,7 @@ QUICK_CASES = ("odin/table-*/paper",)
 
 def _reproduce_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", required=True, help="output directory")
-    parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--jobs", type=int, help="worker processes (default: all cores)")
     parser.add_argument(
         "--quick",
         action="store_true",

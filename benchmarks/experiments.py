@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+import os
 import re
 import time
 from collections.abc import Mapping, Sequence
@@ -124,14 +125,20 @@ def simulate_run(spec: RunSpec) -> pd.DataFrame:
     return run
 
 
-def simulate_runs(specs: Sequence[RunSpec], jobs: int = 1) -> list[pd.DataFrame]:
-    """Every run of ``specs``, in order; on ``jobs`` worker processes when ``jobs > 1``.
+def worker_count(jobs: int | None) -> int:
+    """``jobs``, or all cores for ``None``; at least 1."""
+    count = (os.cpu_count() or 1) if jobs is None else jobs
+    if count < 1:
+        raise ValueError(f"jobs must be at least 1, got {jobs}")
+    return count
+
+
+def simulate_runs(specs: Sequence[RunSpec], jobs: int | None = None) -> list[pd.DataFrame]:
+    """Every run of ``specs``, in order; on ``jobs`` worker processes (default: all cores; 1: here).
 
     Runs are deterministic (see :mod:`closedloop.simulate`), so the pool changes the wall time only.
     """
-    if jobs < 1:
-        raise ValueError(f"jobs must be at least 1, got {jobs}")
-    workers = min(jobs, len(specs))
+    workers = min(worker_count(jobs), len(specs))
     if workers <= 1:
         return [simulate_run(spec) for spec in specs]
     # forkserver, as benchmarks.runner: workers start clean, without the parent's threads
@@ -444,7 +451,7 @@ class Reproduction:
 def reproduce(
     directory: str | Path,
     *,
-    jobs: int = 1,
+    jobs: int | None = None,
     duration: float | None = None,
     case_patterns: Sequence[str] | None = None,
     allocator_names: Sequence[str] | None = None,
@@ -454,7 +461,7 @@ def reproduce(
     Circle and sinusoid run with fault accommodation through ``hybrid`` and ``linf`` and without it; the
     comparison runs :data:`CONTROLLERS`. ``duration`` shortens every run (default: the paper's),
     ``case_patterns`` / ``allocator_names`` narrow the benchmark (default: :func:`build_cases`' set, every
-    allocator); ``jobs`` worker processes run the closed-loop runs and the benchmark.
+    allocator); ``jobs`` worker processes (default: all cores) run the closed-loop runs and the benchmark.
     """
     start = time.perf_counter()
     out = Path(directory)
@@ -475,8 +482,8 @@ def reproduce(
     files += write_benchmark(sweep.results, out / "bench")
     runs_note = "the paper's durations" if duration is None else f"every run shortened to {duration:g} s"
     note = (
-        f"Written by `auv-alloc reproduce` ({runs_note}, {len(cases)} benchmark cases, jobs = {jobs}) "
-        f"in {time.perf_counter() - start:.0f} s before this index."
+        f"Written by `auv-alloc reproduce` ({runs_note}, {len(cases)} benchmark cases, "
+        f"jobs = {worker_count(jobs)}) in {time.perf_counter() - start:.0f} s before this index."
     )
     index = out / "index.md"
     index.write_text(index_markdown(frame, runs, sweep.results, files, out, note))
