@@ -33,9 +33,7 @@ from scipy import sparse
 
 from allocators.base import Allocator, BatchSolution, Solution
 from allocators.cache import WeightCache
-
-#: Singular values below RANK_TOL * max(sigma) count as zero.
-RANK_TOL = 1e-10
+from allocators.rank import RANK_TOL, rank_of_singular_values
 
 
 @dataclass(frozen=True)
@@ -171,7 +169,7 @@ class LinfPlan:
         alive = weights > 0.0
         effective = effectiveness[:, alive] * weights[alive]
         u, sigma, vh = np.linalg.svd(effective, full_matrices=True)
-        rank = int(np.sum(sigma > RANK_TOL * sigma.max())) if sigma.size and sigma.max() > 0 else 0
+        rank = int(rank_of_singular_values(sigma))
         pinv = (vh[:rank].T / sigma[:rank]) @ u[:, :rank].T
         null = vh[rank:].T
         line = Breakpoints.of(null[:, 0]).composed(pinv) if null.shape[1] == 1 else None
@@ -326,7 +324,7 @@ class Linf(Allocator):
         if self.thrusters - self.dofs != 1:
             return None
         u, sigma, vh = np.linalg.svd(self.effectiveness[None] * weights[:, None, :], full_matrices=True)
-        mask = sigma[:, -1] > RANK_TOL * sigma[:, 0]
+        mask = rank_of_singular_values(sigma) == self.dofs
         if not mask.any():
             return None
         u, sigma, vh = u[mask], sigma[mask], vh[mask]

@@ -25,6 +25,7 @@ import numpy as np
 from allocators.base import Allocator, BatchSolution, Solution
 from allocators.cache import WeightCache
 from allocators.errors import OptionError
+from allocators.rank import RANK_TOL, effective_rank
 
 Base = Literal["pinv", "wpinv", "eq17", "inverse"]
 Saturation = Literal["truncate", "scale"]
@@ -37,17 +38,17 @@ def thrust_map(effectiveness: np.ndarray, weights: np.ndarray, base: Base) -> np
     b = np.asarray(effectiveness, dtype=float)
     w = np.asarray(weights, dtype=float)
     if base == "pinv":
-        return np.broadcast_to(np.linalg.pinv(b), (*w.shape[:-1], *b.T.shape))
+        return np.broadcast_to(np.linalg.pinv(b, rtol=RANK_TOL), (*w.shape[:-1], *b.T.shape))
     if base == "wpinv":
-        return np.linalg.pinv(b * w[..., None, :])
+        return np.linalg.pinv(b * w[..., None, :], rtol=RANK_TOL)
     if base == "inverse":
         rows = w.reshape(-1, w.shape[-1])
-        maps = np.stack([inverse_map(b, row) for row in rows])
+        maps = np.array([inverse_map(b, row) for row in rows]).reshape(len(rows), *b.T.shape)
         return maps.reshape(*w.shape[:-1], *b.T.shape)
     if base == "eq17":
         inverse_weights = np.divide(1.0, w, out=np.zeros_like(w), where=w > 0.0)  # W^+
         b_w_inv = b * inverse_weights[..., None, :]  # B W^-1
-        return np.swapaxes(b_w_inv, -1, -2) @ np.linalg.pinv(b_w_inv @ b.T)
+        return np.swapaxes(b_w_inv, -1, -2) @ np.linalg.pinv(b_w_inv @ b.T, rtol=RANK_TOL)
     raise OptionError(f"unknown pseudo-inverse base {base!r}; choose one of {', '.join(BASES)}")
 
 
@@ -61,9 +62,9 @@ def inverse_map(effectiveness: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """
     alive = weights > 0.0
     reduced = effectiveness[:, alive] * weights[alive]
-    square = reduced.shape[0] == reduced.shape[1] and np.linalg.matrix_rank(reduced) == reduced.shape[0]
+    square = reduced.shape[0] == reduced.shape[1] and effective_rank(reduced) == reduced.shape[0]
     result = np.zeros(effectiveness.T.shape)
-    result[alive] = np.linalg.inv(reduced) if square else np.linalg.pinv(reduced)
+    result[alive] = np.linalg.inv(reduced) if square else np.linalg.pinv(reduced, rtol=RANK_TOL)
     return result
 
 
@@ -89,7 +90,7 @@ def saturate(thrust: np.ndarray, saturation: Saturation) -> tuple[np.ndarray, np
 def rank_deficient(effectiveness: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """Whether B W has lost rank (a DOF no live thruster reaches); ``weights`` (m,) or stacked (..., m)."""
     b = np.asarray(effectiveness, dtype=float)
-    return np.linalg.matrix_rank(b * np.asarray(weights)[..., None, :]) < b.shape[0]
+    return effective_rank(b * np.asarray(weights)[..., None, :]) < b.shape[0]
 
 
 def _labelled(status: np.ndarray, deficient: np.ndarray | bool) -> np.ndarray:

@@ -48,8 +48,8 @@ import numpy as np
 import qpso
 from allocators.base import Allocator, BatchSolution, Solution
 from allocators.errors import EffectivenessError, OptionError
-from allocators.linf import RANK_TOL
 from allocators.pseudo_inverse import PseudoInverse
+from allocators.rank import effective_rank, rank_of_singular_values
 
 Parametrisation = Literal["null-space", "penalty"]
 PARAMETRISATIONS: tuple[str, ...] = ("null-space", "penalty")
@@ -72,10 +72,10 @@ class AffineSolutions:
     def build(cls, effective: np.ndarray, demands: np.ndarray) -> AffineSolutions:
         """From the live effective matrices (N, k, n) and the demands (N, k).
 
-        The rank is that of the first row's matrix: positive weights scale columns and do not change it.
+        Every row must have the same rank (:func:`_groups` makes them so); it is read off the first row.
         """
         u, sigma, vh = np.linalg.svd(effective, full_matrices=True)
-        rank = int(np.sum(sigma[0] > RANK_TOL * sigma[0, 0])) if sigma.size and sigma[0, 0] > 0 else 0
+        rank = int(rank_of_singular_values(sigma[0]))
         coefficients = np.einsum("nkr,nk->nr", u[:, :, :rank], demands) / sigma[:, :rank]
         particular = np.einsum("nrm,nr->nm", vh[:, :rank], coefficients)
         return cls(particular, np.swapaxes(vh[:, rank:], 1, 2), rank < effective.shape[1])
@@ -119,15 +119,21 @@ class OneParameterForm:
 
 def null_dimension(effectiveness: np.ndarray) -> int:
     """dim null(B): the number of free parameters left once B T = tau holds."""
-    sigma = np.linalg.svd(effectiveness, compute_uv=False)
-    return effectiveness.shape[1] - int(np.sum(sigma > RANK_TOL * sigma[0]))
+    return effectiveness.shape[1] - int(effective_rank(effectiveness))
 
 
-def _live_groups(weights: np.ndarray) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """(live mask, row indices) for each distinct set of live thrusters among the rows."""
-    patterns, which = np.unique(weights > 0.0, axis=0, return_inverse=True)
-    for index, alive in enumerate(patterns):
-        yield alive, np.flatnonzero(which.ravel() == index)
+def _groups(effectiveness: np.ndarray, weights: np.ndarray) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """(live mask, row indices) per distinct set of live thrusters *and* rank of B W among the rows.
+
+    Rows of one group share the shape of their search; a nearly dead thruster (w = 1e-12) can lower the rank
+    of one row's B W without changing its live set, so the rank splits groups too.
+    """
+    alive = weights > 0.0
+    ranks = effective_rank(effectiveness[None] * weights[:, None, :])
+    keys = np.column_stack([alive, ranks])
+    patterns, which = np.unique(keys, axis=0, return_inverse=True)
+    for index, pattern in enumerate(patterns):
+        yield pattern[:-1].astype(bool), np.flatnonzero(which.ravel() == index)
 
 
 def _first_row(batch: BatchSolution) -> Solution:
@@ -177,7 +183,7 @@ class _QpsoAllocator(Allocator):
         thrust = np.zeros((rows, self.thrusters))
         status = np.full(rows, "rank-deficient: no thrust available", dtype=object)
         iterations = np.zeros(rows, dtype=int)
-        for alive, group in _live_groups(weights):
+        for alive, group in _groups(self.effectiveness, weights):
             if not alive.any():
                 continue
             effective = self.effectiveness[:, alive][None] * weights[group][:, None, alive]
@@ -351,7 +357,7 @@ class Hybrid(Allocator):
         if partial.size:  # Sec. 4.2.1
             first = self._wpinv.allocate_many(demands[partial], weights[partial])
             thrust[partial], status[partial] = first.thrust, "wpinv, " + first.status
-            out = partial[first.status != "unsaturated"]
+            out = partial[[status.endswith("truncated") for status in first.status]]  # a |T_i| > 1: QPSO
             if out.size:
                 second = self._qpso.allocate_many(demands[out], weights[out])
                 thrust[out], iterations[out] = second.thrust, second.iterations

@@ -9,7 +9,7 @@ from allocators.errors import EffectivenessError, NonFiniteError, ShapeError, We
 
 def _as_float(values: object, what: str) -> np.ndarray:
     try:
-        array = np.asarray(values, dtype=float)
+        array = np.array(values, dtype=float)  # a copy: results must not share memory with the input
     except (TypeError, ValueError) as exc:
         raise ShapeError(f"{what} must be numeric, got {values!r}") from exc
     if not np.isfinite(array).all():
