@@ -127,6 +127,8 @@ class Allocator(ABC):
     """
 
     name: ClassVar[str] = ""
+    #: Whether the method draws random numbers and so takes a ``seed`` option (the QPSO-based ones).
+    seeded: ClassVar[bool] = False
 
     def __init__(self, effectiveness: np.ndarray | None = None, *, tolerance: float = 1e-6) -> None:
         self.effectiveness = check_effectiveness(

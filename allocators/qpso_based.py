@@ -151,6 +151,8 @@ def _within_bounds(live: np.ndarray, iterations: np.ndarray) -> SearchResult:
 class _QpsoAllocator(Allocator):
     """What both QPSO allocators share: the options, the Generator, grouping rows by live set."""
 
+    seeded = True
+
     def __init__(
         self,
         effectiveness: np.ndarray | None = None,
@@ -329,6 +331,7 @@ class Hybrid(Allocator):
     """
 
     name = "hybrid"
+    seeded = True
 
     def __init__(
         self, effectiveness: np.ndarray | None = None, *, tolerance: float = 1e-6, **options: object

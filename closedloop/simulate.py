@@ -18,13 +18,12 @@ vehicle really gets), ``thrust_1..m`` (normalised), ``weight_1..m`` (true), ``kn
 fault_accommodation, dt and integrator.
 
 Determinism: a run depends only on its arguments. An allocator given by name is built afresh per run
-and, if it takes a ``seed`` (the QPSO-based ones), gets ``seed``, so equal arguments give bit-identical
+and, if it is ``seeded`` (the QPSO-based ones), gets ``seed``, so equal arguments give bit-identical
 frames; an :class:`~allocators.base.Allocator` instance passed in is used as it is.
 """
 
 from __future__ import annotations
 
-import inspect
 from typing import Any
 
 import numpy as np
@@ -51,7 +50,7 @@ def _allocator(
         return allocator
     name = allocator if allocator is not None else ("hybrid" if fault_accommodation else "pinv")
     settings = dict(options)
-    if seed is not None and "seed" in inspect.signature(allocator_class(name)).parameters:
+    if seed is not None and allocator_class(name).seeded:
         settings.setdefault("seed", seed)
     return allocators.create(name, effectiveness, **settings)
 

@@ -216,11 +216,13 @@ def test_same_arguments_give_bit_identical_frames(circle):
 
 
 @needs_hybrid
-def test_seeded_qpso_runs_are_bit_identical():
-    _identical(
-        simulate("circle", "hybrid", duration=12.0, seed=4),
-        simulate("circle", "hybrid", duration=12.0, seed=4),
-    )
+def test_seeded_qpso_runs_are_bit_identical_and_the_seed_matters():
+    """The sinusoid makes hybrid call QPSO from t = 22 s on; equal seeds repeat it bit for bit."""
+    first, again, other = (simulate("sinusoid", "hybrid", duration=25.0, seed=s) for s in (4, 4, 5))
+    assert first["status"].str.startswith("qpso").sum() > 10
+    _identical(first, again)
+    thrust = [f"thrust_{i}" for i in range(1, 5)]
+    assert not first[thrust].equals(other[thrust])
 
 
 def test_casadi_integrated_run_agrees_with_rk4():
