@@ -17,6 +17,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 import pandas as pd
 
+from allocators.errors import OptionError
 from allocators.odin import ODIN_EFFECTIVENESS
 from allocators.validation import check_demand, check_demands, check_effectiveness, check_weights
 
@@ -134,6 +135,8 @@ class Allocator(ABC):
         self.effectiveness = check_effectiveness(
             ODIN_EFFECTIVENESS if effectiveness is None else effectiveness
         )
+        if not (np.isfinite(tolerance) and tolerance >= 0.0):
+            raise OptionError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
         self.tolerance = float(tolerance)
 
     @property
@@ -228,5 +231,5 @@ class Allocator(ABC):
 
         safe = exact_linf(self.effectiveness, weights, demand)
         return Solution(
-            safe.thrust, f"{solution.status}; fallback to linf: {safe.status}", solution.iterations
+            safe.thrust, f"{solution.status}; fell back to linf: {safe.status}", solution.iterations
         )

@@ -31,6 +31,7 @@ import numpy as np
 from scipy import sparse
 
 from allocators.base import Allocator, Solution
+from allocators.errors import OptionError
 from allocators.linf import Linf, LinfPlan
 from allocators.validation import check_demand, check_weights
 
@@ -103,6 +104,8 @@ class DirectAllocation(Allocator):
         tolerance: float = 1e-6,
     ) -> None:
         super().__init__(effectiveness, tolerance=tolerance)
+        if not (np.isfinite(max_scale) and max_scale > 0.0):
+            raise OptionError(f"max_scale must be a positive finite number, got {max_scale!r}")
         self.max_scale = float(max_scale)
         self._linf = Linf(self.effectiveness)
         self._lps: dict[tuple[int, int], DurhamLP] = {}

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import clarabel
 import numpy as np
 from scipy import sparse
+from scipy.optimize import linprog
 
 from allocators.base import Allocator, BatchSolution, Solution
 from allocators.cache import WeightCache
@@ -148,6 +149,22 @@ class _LinfLP:
         return np.asarray(result.x[:-1]), status, int(result.iterations)
 
 
+def _highs_linf(rows: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
+    """The LP of :func:`linf_lp_constraints` by scipy's HiGHS simplex; ``None`` if it fails too."""
+    r, n = rows.shape
+    constraints = linf_lp_constraints(rows)
+    result = linprog(
+        c=np.r_[np.zeros(n), 1.0],
+        A_ub=constraints[r:],
+        b_ub=np.zeros(2 * n),
+        A_eq=constraints[:r],
+        b_eq=rhs,
+        bounds=[(None, None)] * n + [(0.0, None)],
+        method="highs",
+    )
+    return result.x[:-1] if result.status == 0 else None
+
+
 #: A min-l-inf solver for one plan: (plan, controllable demand) -> (live thrust, status, iterations).
 Minimiser = Callable[["LinfPlan", np.ndarray], tuple[np.ndarray, str, int]]
 
@@ -230,10 +247,19 @@ class LinfPlan:
             return self.closed_form_thrust(tau), "optimal", 0
         if self._lp is None:
             self._lp = _LinfLP(self.rows)
-        live, lp_status, iterations = self._lp.solve(self.range_basis.T @ tau)
-        if live is None:  # keep the minimum-norm solution, scaled by solve(): feasible in any case
-            return self.pinv @ tau, f"clarabel {lp_status}; fell back to the pseudo-inverse", iterations
-        return self.refine(live, tau), "optimal", iterations
+        rhs = self.range_basis.T @ tau
+        live, lp_status, iterations = self._lp.solve(rhs)
+        if live is not None:
+            return self.refine(live, tau), "optimal", iterations
+        live = _highs_linf(self.rows, rhs)  # the interior point gave up: the exact simplex is slower but sure
+        if live is not None:
+            return self.refine(live, tau), f"optimal (HiGHS; clarabel {lp_status})", iterations
+        # keep the minimum-norm solution, scaled by solve(): feasible in any case
+        return (
+            self.pinv @ tau,
+            f"clarabel {lp_status}, HiGHS failed; fell back to the pseudo-inverse",
+            iterations,
+        )
 
     def fallback(self, tau: np.ndarray, failure: str) -> tuple[np.ndarray, str, int]:
         """:meth:`minimise` standing in for a backend that failed: status "<failure>; fell back to linf"."""
@@ -259,7 +285,10 @@ def linf_optimum(effectiveness: np.ndarray, weights: np.ndarray, demand: np.ndar
         return math.inf
     if not reachable.any():
         return 0.0
-    return float(np.abs(plan.minimise(reachable)[0]).max(initial=0.0))
+    live, status, _ = plan.minimise(reachable)
+    if not status.startswith("optimal"):  # both LPs failed: the pseudo-inverse norm is not t*
+        raise RuntimeError(f"t* unknown: {status}")
+    return float(np.abs(live).max(initial=0.0))
 
 
 def exact_linf(effectiveness: np.ndarray, weights: np.ndarray, demand: np.ndarray) -> Solution:

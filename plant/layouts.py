@@ -10,13 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from allocators.odin import ODIN_EFFECTIVENESS
-from plant.thrusters import normalise, planar_thrust_matrix, spatial_thrust_matrix
+from plant.thrusters import normalise, odin_effectiveness, planar_thrust_matrix, spatial_thrust_matrix
 
 
 def odin() -> np.ndarray:
     """Odin, Eq. 12: 4 horizontal thrusters at 45 deg to the body axes, 3 DOF (X, Y, N), null space 1-D."""
-    return np.array(ODIN_EFFECTIVENESS)
+    return odin_effectiveness()
 
 
 def planar_six() -> np.ndarray:

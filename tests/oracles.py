@@ -7,7 +7,10 @@ from scipy.optimize import linprog
 
 
 def linprog_linf(effectiveness: np.ndarray, weights: np.ndarray, demand: np.ndarray) -> float:
-    """min t s.t. B W T = tau, -t <= T_i <= t, by scipy's HiGHS (dual simplex): t* of Eq. 21 unbounded."""
+    """min t s.t. B W T = tau, -t <= T_i <= t, by scipy's HiGHS (dual simplex): t* of Eq. 21 unbounded.
+
+    ``inf`` when no thrust meets tau (tau off the range of B W).
+    """
     a = np.asarray(effectiveness, dtype=float) * np.asarray(weights, dtype=float)
     k, m = a.shape
     eye = np.eye(m)
@@ -21,5 +24,7 @@ def linprog_linf(effectiveness: np.ndarray, weights: np.ndarray, demand: np.ndar
         method="highs",
         options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
     )
+    if result.status == 2:  # infeasible
+        return float("inf")
     assert result.status == 0, result.message
     return float(result.fun)

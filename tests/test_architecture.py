@@ -10,6 +10,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 FORBIDDEN = {
+    "qpso": {"allocators", "plant", "controllers", "closedloop", "benchmarks"},
     "allocators": {"plant", "controllers", "closedloop", "benchmarks"},
     "plant": {"controllers", "closedloop", "benchmarks"},
     "controllers": {"closedloop", "benchmarks"},

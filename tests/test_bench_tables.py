@@ -36,6 +36,5 @@ def test_an_allocator_that_cannot_be_built_keeps_its_rows_with_the_reason():
 
 
 def test_the_papers_hybrid_strategy_approaches_the_qpso_column():
-    pytest.importorskip("allocators.qpso_based")  # merged from the qpso branch
     rows = paper_tables().query("allocator == 'hybrid'")
     assert (rows["max_abs_diff"] <= 5e-4).all(), rows[["table", "quantity", "max_abs_diff", "status"]]

@@ -12,26 +12,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import allocators
 from closedloop import Circle, Samples, Scenario, Sinusoid, metrics, scenarios, simulate
 from closedloop.metrics import time_to_band
 from plant import healthy
 
 LEADING_COLUMNS = ["t", "x", "y", "psi", "x_d", "y_d", "psi_d", "u", "v", "r"]
 NN_SCALED = {"k_v": 300.0, "k_p": 450.0, "learning_rate": 100.0}  # see controllers.rbf_nn
-
-
-def _available(name: str) -> bool:
-    try:
-        allocators.create(name)
-    except ImportError:
-        return False
-    return True
-
-
-needs_hybrid = pytest.mark.skipif(
-    not _available("hybrid"), reason="allocators.qpso_based (hybrid) not in this tree"
-)
 
 
 @pytest.fixture(scope="module")
@@ -169,7 +155,6 @@ def test_accommodation_cuts_the_rms_error_of_the_last_20_s_at_least_fivefold(sce
     assert with_fa["peak_thrust"] == 1.0  # the manoeuvre does reach the thrust limit
 
 
-@needs_hybrid
 @pytest.mark.parametrize("scenario", ["circle", "sinusoid"])
 def test_hybrid_accommodation_also_cuts_the_error_fivefold(scenario, hybrid_runs, circle, sinusoid):
     runs = {"circle": circle, "sinusoid": sinusoid}[scenario]
@@ -177,7 +162,6 @@ def test_hybrid_accommodation_also_cuts_the_error_fivefold(scenario, hybrid_runs
     assert none >= 5.0 * hybrid
 
 
-@needs_hybrid
 @pytest.mark.parametrize("scenario", ["circle", "sinusoid"])
 def test_linf_and_hybrid_track_equally_once_the_demand_is_attainable(scenario, hybrid_runs, circle, sinusoid):
     """Where the demand is attainable both deliver it exactly, so the last-20-s errors agree to 10 %.
@@ -215,7 +199,6 @@ def test_same_arguments_give_bit_identical_frames(circle):
     _identical(simulate("circle", "linf"), circle["linf"])
 
 
-@needs_hybrid
 def test_seeded_qpso_runs_are_bit_identical_and_the_seed_matters():
     """The sinusoid makes hybrid call QPSO from t = 22 s on; equal seeds repeat it bit for bit."""
     first, again, other = (simulate("sinusoid", "hybrid", duration=25.0, seed=s) for s in (4, 4, 5))

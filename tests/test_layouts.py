@@ -35,7 +35,7 @@ def test_layouts_are_normalised_full_rank_with_the_stated_null_space(layout):
 
 
 def test_odin_layout_is_eq12():
-    np.testing.assert_array_equal(LAYOUTS["odin"](), allocators.ODIN_EFFECTIVENESS)
+    np.testing.assert_allclose(LAYOUTS["odin"](), allocators.ODIN_EFFECTIVENESS, rtol=0, atol=1e-15)
 
 
 def test_random_weights_kill_at_most_max_dead_thrusters():

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 import allocators
 from allocators.errors import AllocationInputError
-from allocators.linf import linf_optimum
+from tests.oracles import linprog_linf
 
 #: Allocators that must meet every attainable demand (the exact ones; QPSO and the paper's are heuristics).
 EXACT = ("linf", "linf-cvxpy", "casadi", "direct", "qp", "qp-osqp")
@@ -56,5 +56,5 @@ def test_every_allocator_returns_bounded_consistent_thrust(name, problem):
     np.testing.assert_allclose(result.achieved, effectiveness @ (weights * result.thrust), atol=1e-12)
     assert result.feasible == (np.max(np.abs(result.achieved - demand)) <= allocator.tolerance)
     assert isinstance(result.status, str) and result.status
-    if name in EXACT and linf_optimum(effectiveness, weights, demand) < 1.0 - 1e-6:
+    if name in EXACT and linprog_linf(effectiveness, weights, demand) < 1.0 - 1e-6:
         assert result.feasible, f"{name} missed an attainable demand: {result.status}"

@@ -80,3 +80,17 @@ def test_unknown_option_is_an_option_error():
 def test_bad_option_value_names_the_choices():
     with pytest.raises(OptionError, match="truncate, scale"):
         allocators.create("scale", saturation="squash")
+
+
+@pytest.mark.parametrize(
+    ("name", "options"), [("linf", {"tolerance": -1.0}), ("wpinv", {"tolerance": np.nan})]
+)
+def test_a_tolerance_that_would_make_feasible_meaningless_is_refused(name, options):
+    with pytest.raises(OptionError, match="tolerance"):
+        allocators.create(name, **options)
+
+
+@pytest.mark.parametrize("max_scale", [0.0, -2.0, np.inf])
+def test_direct_allocation_needs_a_positive_finite_cap_on_lambda(max_scale):
+    with pytest.raises(OptionError, match="max_scale"):
+        allocators.create("direct", max_scale=max_scale)
