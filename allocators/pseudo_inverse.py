@@ -1,11 +1,11 @@
 """Pseudo-inverse allocation and its saturation: Eqs. 13, 16, 17, T- and S-approximation (Sec. 4.2.2).
 
-Three linear maps tau -> T, one per ``base``:
+Four linear maps tau -> T, one per ``base``:
 
 * ``pinv``: T = B^+ tau, the Moore-Penrose inverse of B; it ignores the weights, which is what a
   controller without fault accommodation does.
 * ``wpinv``: T = (B W)^+ tau, the Moore-Penrose inverse of the *effective* matrix of Eq. 16. This is what
-  reproduces the paper's Tables 1 and 2 (see ``shared/notes/paper-errata.md``).
+  reproduces the paper's Tables 1 and 2 (see docs/paper-errata.md).
 * ``inverse``: Eq. 13, the dead columns deleted and the square rest inverted (:func:`inverse_map`).
 * ``eq17``: T = W^-1 B^T (B W^-1 B^T)^-1 tau, Eq. 17 exactly as printed. It is the classical weighted
   least-norm solution (min sum_i w_i T_i^2 s.t. B T = tau), which solves B T = tau, *not* Eq. 16's

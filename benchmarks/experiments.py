@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 import multiprocessing
-import os
 import re
 import time
 from collections.abc import Mapping, Sequence
@@ -33,6 +32,7 @@ from allocators.registry import allocator_class
 from benchmarks import plots, runner, summary, tables
 from benchmarks.cases import ODIN, build_cases
 from benchmarks.markdown import cell_text, markdown_table
+from benchmarks.runner import worker_count
 from closedloop import metrics, scenarios, simulate
 from closedloop import plots as figures
 
@@ -123,14 +123,6 @@ def simulate_run(spec: RunSpec) -> pd.DataFrame:
     )
     run.attrs.update(label=spec.label, wall_time=time.perf_counter() - start)
     return run
-
-
-def worker_count(jobs: int | None) -> int:
-    """``jobs``, or all cores for ``None``; at least 1."""
-    count = (os.cpu_count() or 1) if jobs is None else jobs
-    if count < 1:
-        raise ValueError(f"jobs must be at least 1, got {jobs}")
-    return count
 
 
 def simulate_runs(specs: Sequence[RunSpec], jobs: int | None = None) -> list[pd.DataFrame]:

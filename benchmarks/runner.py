@@ -243,6 +243,14 @@ def _write_atomically(frame: pd.DataFrame, path: Path) -> None:
     os.replace(partial, path)
 
 
+def worker_count(jobs: int | None) -> int:
+    """``jobs``, or all cores for ``None``; at least 1 (shared by every pool of the benchmarks)."""
+    count = (os.cpu_count() or 1) if jobs is None else jobs
+    if count < 1:
+        raise ValueError(f"jobs must be at least 1, got {jobs}")
+    return count
+
+
 def _execute(
     chunks: list[Chunk], jobs: int | None, scheduler: str | None
 ) -> Iterator[tuple[Chunk, pd.DataFrame]]:
@@ -250,7 +258,7 @@ def _execute(
     if scheduler is not None:
         yield from _on_dask(chunks, scheduler)
         return
-    workers = min(jobs or os.cpu_count() or 1, len(chunks))
+    workers = min(worker_count(jobs), len(chunks))
     if workers <= 1:
         for chunk in chunks:
             yield chunk, run_chunk(chunk)

@@ -1,6 +1,6 @@
 """Speed and accuracy of allocators measured in one run, as ratios to ``linf``.
 
-Absolute times drift by up to ~1.6x on shared machines (solver-facts.md), so the figures that mean
+Absolute times drift by up to ~1.6x on shared machines (docs/solver-facts.md), so the figures that mean
 something are the ratios of one run. ``allocator_speed`` times the public ``allocate`` per call (input
 checks and bookkeeping included: what a controller pays); ``batch_speed`` times ``allocate_many``.
 

@@ -7,7 +7,7 @@ Odin (Sec. 3, Fig. 4): four horizontal thrusters on a circle of radius R_z = 0.4
 and -45 deg, each pushing tangentially, i.e. at alpha = 45 deg to the body axes. The first two rows of
 this B are Eq. 10's; its yaw row is R_z [1, -1, 1, -1], the sign pattern of Eq. 12. Eq. 10 *prints* the
 yaw row as R_z [1, -1, -1, 1], which is minus the surge row divided by sin(alpha): that B has rank 2 and
-could not control yaw at all, so the printed row is a typesetting error (see ``paper-errata``); Eq. 12
+could not control yaw at all, so the printed row is a typesetting error (see docs/paper-errata.md); Eq. 12
 and Tables 1-2 agree with the geometry used here.
 """
 

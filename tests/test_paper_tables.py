@@ -64,7 +64,7 @@ def test_linf_reproduces_qpso_column_exactly(table):
 def test_eq17_as_printed_solves_b_t_not_b_w_t():
     """Eq. 17 minimises sum w_i T_i^2 subject to B T = tau, so B W T != tau: it cannot give Table 1.
 
-    Table 1 would read [0.24 0.52 0.36 -1.0] (paper-errata.md), and its achieved B W T is not the demand.
+    Table 1 would read [0.24 0.52 0.36 -1.0] (docs/paper-errata.md), and its achieved B W T is not the demand.
     """
     allocator = allocators.create("wpinv-eq17")
     raw = allocator.raw_thrust(TABLE_1["demand"], TABLE_1["weights"])

@@ -12,7 +12,7 @@ The matrices are inputs of a ``conic`` Function, not baked into it, so one Funct
 pattern of the same shape (the LP's shape depends on the live thrusters and the rank of B W). It is
 called through ``Function.buffer()``: the arguments are numpy arrays whose memory the buffer reads
 directly, written in place per call, which avoids casadi's ~20 us conversion per argument
-(solver-facts.md). The buffer holds raw pointers, so those arrays live exactly as long as it does.
+(docs/solver-facts.md). The buffer holds raw pointers, so those arrays live exactly as long as it does.
 Plugins in the PyPI wheel include highs, qpoases, osqp, proxqp, daqp, hpipm, qrqp and cbc.
 """
 

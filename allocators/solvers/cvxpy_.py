@@ -4,7 +4,7 @@
 
 The problem is built once, DPP-compliant: the weights w, a dead-thruster mask and the demand tau are
 ``cp.Parameter`` s, so a new demand or a new weight pattern only re-binds values and cvxpy re-uses its
-canonicalisation (rebuilding costs ~3.5x more, solver-facts.md). Everything around the LP is ``linf``'s:
+canonicalisation (rebuilding costs ~3.5x more, docs/solver-facts.md). Everything around the LP is ``linf``'s:
 its cached :class:`~allocators.linf.LinfPlan` projects a rank-deficient demand on range(B W), moves the
 answer back onto B W T = tau and keeps the direction outside the attainable set (T* / t*,
 ``direction-preserved``). This allocator is the readable, independent statement of the same optimum;

@@ -4,7 +4,7 @@ Per call only the bounds change (``update(l=..., u=...)``: the demand rows l = u
 bounds, which close for dead thrusters); a weight change also rewrites the values of B W in place
 (``update(Ax=...)``, same sparsity: the pattern is B's, whatever the weights). The solver starts from the
 previous solution (``warm_starting``). OSQP's default tolerances leave errors of ~5e-3 in T
-(solver-facts.md); eps 1e-7 with solution polishing reaches round-off, hence those defaults.
+(docs/solver-facts.md); eps 1e-7 with solution polishing reaches round-off, hence those defaults.
 
 Note: OSQP 1.x's ``update(Ax=...)`` writes into the data buffer of the matrix given to ``setup``, so the
 solver gets a private copy of it.

@@ -1,7 +1,7 @@
 """``qp``: the slack QP of :mod:`allocators.solvers.slack_qp` through ``qpsolvers.solve_qp(..., solver=...)``.
 
 Any solver qpsolvers has installed can be named; DAQP (dense, active set) is the default because it is
-exact to round-off and one of the fastest through this interface (solver-facts.md: 30-70 us against
+exact to round-off and one of the fastest through this interface (docs/solver-facts.md: 30-70 us against
 1-1.7 ms for the sparse solvers, which pay for a conversion of the bounds on every call). qpsolvers keeps
 no state between calls, so only the problem data are built once.
 """
