@@ -149,10 +149,15 @@ def test_hold_undoes_the_last_integration_only():
     )
     eta, q = np.array([0.0, -1.5, 0.0]), np.zeros(3)
     controller.command(eta, q, reference, 0.01)
-    kept = controller.dynamics.eps.copy()
+    dynamics = controller.dynamics
+    kept = [dynamics.eps.copy(), dynamics.zeta.copy(), dynamics.tau_est.copy()]
     controller.command(eta, q, reference, 0.01)
+    filtered = controller.v.copy()  # the shunting filter is not an integrator of the SMC: it keeps moving
+    assert not np.array_equal(dynamics.zeta, kept[1])
     controller.hold()
-    np.testing.assert_array_equal(controller.dynamics.eps, kept)
+    for now, before in zip([dynamics.eps, dynamics.zeta, dynamics.tau_est], kept, strict=True):
+        np.testing.assert_array_equal(now, before)
+    np.testing.assert_array_equal(controller.v, filtered)
 
 
 def test_regressor_times_parameters_is_m_q_r_dot_plus_c_q_r_plus_d_q_r():

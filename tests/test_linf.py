@@ -97,8 +97,12 @@ def test_allocate_many_equals_allocate_row_by_row(weights):
         assert batch.feasible[i] == single.feasible
 
 
-def test_exact_linf_is_a_pure_function_of_its_arguments():
-    tau, w = np.array([0.41, 0.35, 0.27]), np.array([0.5, 1, 1, 1])
-    first = exact_linf(B, w, tau)
-    second = exact_linf(B, w, tau)
-    np.testing.assert_array_equal(first.thrust, second.thrust)
+def test_cached_plans_give_the_same_answers_in_any_call_order():
+    demands = np.array([[0.41, 0.35, 0.27], [0.4, 0.3, 0.2]])
+    patterns = np.array([[0.5, 1, 1, 1], [1, 0.75, 0.5, 1], [0, 1, 1, 1]])
+    fresh = [[exact_linf(B, w, tau).thrust for tau in demands] for w in patterns]
+    linf = allocators.create("linf")
+    for order in ([0, 1, 2], [2, 1, 0, 1, 2, 0]):
+        for index in order:
+            for tau, expected in zip(demands, fresh[index], strict=True):
+                np.testing.assert_array_equal(linf.allocate(tau, patterns[index]).thrust, expected)
