@@ -106,3 +106,23 @@ def test_cached_plans_give_the_same_answers_in_any_call_order():
         for index in order:
             for tau, expected in zip(demands, fresh[index], strict=True):
                 np.testing.assert_array_equal(linf.allocate(tau, patterns[index]).thrust, expected)
+
+
+def test_when_clarabel_gives_up_highs_solves_the_lp_and_the_status_says_so(monkeypatch):
+    monkeypatch.setattr("allocators.linf._LinfLP.solve", lambda self, rhs: (None, "InsufficientProgress", 7))
+    rng = np.random.default_rng(4)
+    effectiveness = rng.normal(size=(3, 6))
+    tau = np.array([0.1, -0.2, 0.05])
+    result = allocators.create("linf", effectiveness).allocate(tau)
+    assert result.status == "optimal (HiGHS; clarabel InsufficientProgress)" and result.feasible
+    assert np.max(np.abs(result.thrust)) == pytest.approx(
+        linprog_linf(effectiveness, np.ones(6), tau), abs=1e-9
+    )
+
+
+def test_when_both_lps_fail_linf_still_meets_the_bounds_and_says_what_it_did(monkeypatch):
+    monkeypatch.setattr("allocators.linf._LinfLP.solve", lambda self, rhs: (None, "NumericalError", 3))
+    monkeypatch.setattr("allocators.linf._highs_linf", lambda rows, rhs: None)
+    effectiveness = np.random.default_rng(5).normal(size=(3, 6))
+    result = allocators.create("linf", effectiveness).allocate([3.0, -2.0, 1.0])
+    assert "fell back to the pseudo-inverse" in result.status and np.max(np.abs(result.thrust)) <= 1.0
