@@ -3,9 +3,10 @@
 ``closedloop_speed()`` runs the same scenario with each allocator (best of ``repeats``) and returns one
 row per allocator: wall time of ``simulate``, slowdown against ``linf`` measured in the same process,
 and where the time goes: ``solve`` is what ``Allocator.allocate`` times itself (the method's own
-solve and the bound guard), ``allocate`` the full public call replayed over the run's demands
-(adds input validation and building the ``Allocation``), ``loop`` the rest of ``simulate``
-(controller, RK4 plant, bookkeeping, the DataFrame). Allocators that do not import in this tree are
+solve and the bound guard, summed over the best run), ``allocate`` the full public call replayed over
+that run's demands (best of ``repeats``; adds input validation and building the ``Allocation``), and
+``loop`` = run - solve, everything else in that same run (controller, RK4 plant, the allocator's input
+checks and bookkeeping, the DataFrame). Allocators that do not import in this tree are
 reported as unavailable instead of failing the run.
 
     python -m benchmarks.closedloop_speed
@@ -55,7 +56,7 @@ def closedloop_speed(
             if elapsed < best:
                 best, run = elapsed, candidate
         solve = float(run["solve_time"].sum())
-        allocate = _replay(name, run)
+        allocate = min(_replay(name, run) for _ in range(repeats))
         rows.append(
             {
                 "allocator": name,
@@ -65,7 +66,7 @@ def closedloop_speed(
                 "per_step_us": 1e6 * best / len(run),
                 "solve_s": solve,
                 "allocate_s": allocate,
-                "loop_s": best - allocate,
+                "loop_s": best - solve,
                 "rms_position_error": float(np.sqrt(np.mean(run["e_pos"][run["t"] >= 10.0] ** 2))),
                 "note": "",
             }
