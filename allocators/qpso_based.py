@@ -24,8 +24,9 @@ strategy calls QPSO. For qpso-1d the same bound gives |T_j| <= ||T*||_inf <= r, 
 and it makes the search scale-invariant: a tiny demand is searched in a tiny box.
 
 **Saturation.** If the best thrust found has ||T||_inf > 1 the demand is not attainable; the thrust is
-divided by its norm (the direction of tau is kept, status ``scaled``). Since the box holds the optimum, a
-converged search makes this T* / t*, the direction-preserving maximum; ``linf`` gives it exactly.
+divided by its norm, which keeps the direction of tau (status ``direction-preserved``, as for ``linf``).
+Since the box holds the optimum, a converged search makes this T* / t*, the direction-preserving maximum;
+``linf`` gives it exactly.
 
 **Determinism.** Each allocator holds one ``numpy.random.Generator`` built from ``seed``. The same seed and
 the same sequence of calls give bit-identical results; a batch draws different random numbers than the
@@ -141,11 +142,11 @@ def _first_row(batch: BatchSolution) -> Solution:
 
 
 def _within_bounds(live: np.ndarray, iterations: np.ndarray) -> SearchResult:
-    """Divide rows with ||T||_inf > 1 by their norm (direction kept, ``scaled``); others are ``optimal``."""
+    """Divide rows with ||T||_inf > 1 by their norm (``direction-preserved``); others are ``optimal``."""
     norm = np.max(np.abs(live), axis=1, initial=0.0)
     over = norm > 1.0
     live = np.where(over[:, None], live / np.where(over, norm, 1.0)[:, None], live)
-    return live, np.where(over, "scaled", "optimal").astype(object), iterations
+    return live, np.where(over, "direction-preserved", "optimal").astype(object), iterations
 
 
 class _QpsoAllocator(Allocator):

@@ -122,7 +122,7 @@ def test_unattainable_demand_is_scaled_to_the_direction_preserving_maximum():
     assert exact.status == "direction-preserved"
     for name in ("qpso-1d", "qpso"):
         result = allocators.create(name, seed=4).allocate(demand, weights)
-        assert result.status == "scaled" and not result.feasible
+        assert result.status == "direction-preserved" and not result.feasible
         np.testing.assert_allclose(result.thrust, exact.thrust, atol=1e-3)
         ratio = result.achieved / demand
         np.testing.assert_allclose(ratio, ratio[0], atol=1e-12)  # direction kept
