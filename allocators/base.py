@@ -116,7 +116,23 @@ class BatchSolution(NamedTuple):
     iterations: np.ndarray
 
 
-class Allocator(ABC):
+class Shaped:
+    """Anything that holds an effectiveness matrix B (k x m): its DOF and thruster counts."""
+
+    effectiveness: np.ndarray
+
+    @property
+    def dofs(self) -> int:
+        """k, the rows of B."""
+        return self.effectiveness.shape[0]
+
+    @property
+    def thrusters(self) -> int:
+        """m, the columns of B."""
+        return self.effectiveness.shape[1]
+
+
+class Allocator(Shaped, ABC):
     """Base class of every allocator: ``allocate(demand, weights)`` and ``allocate_many``.
 
     Parameters
@@ -138,14 +154,6 @@ class Allocator(ABC):
         if not (np.isfinite(tolerance) and tolerance >= 0.0):
             raise OptionError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
         self.tolerance = float(tolerance)
-
-    @property
-    def dofs(self) -> int:
-        return self.effectiveness.shape[0]
-
-    @property
-    def thrusters(self) -> int:
-        return self.effectiveness.shape[1]
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, dofs={self.dofs}, thrusters={self.thrusters})"

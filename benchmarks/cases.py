@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from allocators import ODIN_EFFECTIVENESS
+from allocators.base import Shaped
 from allocators.linf import LinfPlan, linf_optimum
 from allocators.validation import check_effectiveness
 from benchmarks.tables import PUBLISHED
@@ -33,7 +34,7 @@ ATTAINABLE_SLACK = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
-class Layout:
+class Layout(Shaped):
     """A named effectiveness matrix B (k DOFs x m thrusters, normalised as Eq. 12)."""
 
     name: str
@@ -41,14 +42,6 @@ class Layout:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "effectiveness", check_effectiveness(self.effectiveness))
-
-    @property
-    def dofs(self) -> int:
-        return self.effectiveness.shape[0]
-
-    @property
-    def thrusters(self) -> int:
-        return self.effectiveness.shape[1]
 
 
 ODIN = Layout("odin", ODIN_EFFECTIVENESS)

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from allocators.base import Shaped
 from allocators.errors import OptionError
 
 #: The default slack penalty rho (see the module docstring for the trade-off).
@@ -39,7 +40,7 @@ POLISHED = 1e-12
 
 
 @dataclass(frozen=True)
-class SlackQP:
+class SlackQP(Shaped):
     """The QP's data for one effectiveness matrix B (k x m); the objective is 1/2 x^T H x, H diagonal."""
 
     effectiveness: np.ndarray
@@ -48,14 +49,6 @@ class SlackQP:
     def __post_init__(self) -> None:
         if not (np.isfinite(self.rho) and self.rho > 0.0):
             raise OptionError(f"the slack penalty rho must be a positive finite number, got {self.rho!r}")
-
-    @property
-    def dofs(self) -> int:
-        return self.effectiveness.shape[0]
-
-    @property
-    def thrusters(self) -> int:
-        return self.effectiveness.shape[1]
 
     @property
     def hessian_diagonal(self) -> np.ndarray:
