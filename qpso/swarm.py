@@ -49,23 +49,23 @@ class QpsoOptions:
     particles: swarm size P >= 1. iterations: position updates, >= 0 (0 evaluates the initial swarm only).
     beta: see :data:`Beta`; a pair (b0, b1) means beta = b0 + (b1 - b0) f at iteration fraction
     f = t / (iterations - 1), t = 0 .. iterations - 1, so the first update uses b0 and the last b1.
-    stagnation: stop a problem once its best value has not improved by more than ``tol`` for that many
-    consecutive iterations (``None``: always run every iteration).
+    stagnation: stop a problem once its best value has not improved by more than ``stagnation_tol`` for
+    that many consecutive iterations (``None``: always run every iteration).
     """
 
     particles: int = 30
     iterations: int = 100
     beta: Beta = (1.0, 0.5)
     stagnation: int | None = None
-    tol: float = 0.0
+    stagnation_tol: float = 0.0
 
     def __post_init__(self) -> None:
         _at_least("particles", self.particles, 1)
         _at_least("iterations", self.iterations, 0)
         if self.stagnation is not None:
             _at_least("stagnation", self.stagnation, 1)
-        if not (_finite(self.tol) and self.tol >= 0.0):
-            raise ValueError(f"tol must be a finite number >= 0, got {self.tol!r}")
+        if not (_finite(self.stagnation_tol) and self.stagnation_tol >= 0.0):
+            raise ValueError(f"stagnation_tol must be a finite number >= 0, got {self.stagnation_tol!r}")
         if not callable(self.beta):
             pair = self.beta if isinstance(self.beta, tuple) else (self.beta, self.beta)
             if len(pair) != 2 or not all(_finite(value) and value > 0 for value in pair):
@@ -137,7 +137,7 @@ def minimize(
     beta: Beta = (1.0, 0.5),
     seed: Seed = None,
     stagnation: int | None = None,
-    tol: float = 0.0,
+    stagnation_tol: float = 0.0,
 ) -> QpsoResult:
     """Minimise ``f`` over the box [lower, upper] (both (d,)); ``f`` maps positions (P, d) to values (P,).
 
@@ -155,7 +155,7 @@ def minimize(
         beta=beta,
         seed=seed,
         stagnation=stagnation,
-        tol=tol,
+        stagnation_tol=stagnation_tol,
     )
     return batch[0]
 
@@ -170,7 +170,7 @@ def minimize_many(
     beta: Beta = (1.0, 0.5),
     seed: Seed = None,
     stagnation: int | None = None,
-    tol: float = 0.0,
+    stagnation_tol: float = 0.0,
 ) -> QpsoBatchResult:
     """Minimise N independent problems at once, one swarm each (Eqs. 18-20).
 
@@ -178,7 +178,7 @@ def minimize_many(
     may equal its partner (that coordinate is fixed). ``f`` maps positions (N, P, d) to values (N, P).
     ``seed`` is anything :func:`numpy.random.default_rng` takes; a Generator is used (and advanced) in place.
     """
-    options = QpsoOptions(particles, iterations, beta, stagnation, tol)
+    options = QpsoOptions(particles, iterations, beta, stagnation, stagnation_tol)
     lo, hi = np.broadcast_arrays(
         np.atleast_2d(np.asarray(lower, dtype=float)), np.atleast_2d(np.asarray(upper, dtype=float))
     )
@@ -233,7 +233,7 @@ def _swarm(
         history.append(best_value[row, leader])
 
         if options.stagnation is not None:
-            improved = history[-1] < reference - options.tol
+            improved = history[-1] < reference - options.stagnation_tol
             reference[improved] = history[-1][improved]
             idle = np.where(improved, 0, idle + 1)
             done = active & (idle >= options.stagnation)

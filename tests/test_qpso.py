@@ -107,7 +107,7 @@ def test_stagnation_stops_a_problem_whose_best_value_no_longer_improves():
 
 
 def test_stagnation_tolerance_ignores_improvements_smaller_than_tol():
-    result = qpso.minimize(sphere, -np.ones(2), np.ones(2), stagnation=3, tol=10.0, seed=9)
+    result = qpso.minimize(sphere, -np.ones(2), np.ones(2), stagnation=3, stagnation_tol=10.0, seed=9)
     assert result.stopped == "stagnation" and result.iterations == 3  # nothing improves by 10
 
 
@@ -153,7 +153,7 @@ def test_a_callable_beta_sees_the_iteration_fraction_from_zero_to_one():
         ({"beta": (1.0, -0.5)}, "beta"),
         ({"beta": "fast"}, "beta"),
         ({"stagnation": 0}, "stagnation"),
-        ({"tol": -1.0}, "tol"),
+        ({"stagnation_tol": -1.0}, "stagnation_tol"),
     ],
 )
 def test_bad_options_raise_value_error_naming_the_option(options, message):
