@@ -126,25 +126,28 @@ class PseudoInverse(Allocator):
         _check_saturation(saturation)
         self.base: Base = base
         self.saturation: Saturation = saturation
-        self._maps = WeightCache(lambda w: thrust_map(self.effectiveness, w, self.base))
-        self._deficient = WeightCache(
-            lambda w: self.base != "pinv" and bool(rank_deficient(self.effectiveness, w))
+        self._plans = WeightCache(
+            lambda w: (thrust_map(self.effectiveness, w, self.base), bool(self._lost_rank(w)))
         )
+
+    def _lost_rank(self, weights: np.ndarray) -> np.ndarray:
+        """Whether to report rank loss for these weights; ``pinv`` ignores the weights, so cannot know."""
+        return rank_deficient(self.effectiveness, weights) & (self.base != "pinv")
 
     def raw_thrust(self, demand: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
         """The pseudo-inverse solution before saturation (e.g. Table 1's T_4 = -1.12)."""
         w = np.ones(self.thrusters) if weights is None else np.asarray(weights, dtype=float)
-        return self._maps(w) @ np.asarray(demand, dtype=float)
+        return self._plans(w)[0] @ np.asarray(demand, dtype=float)
 
     def _solve(self, demand: np.ndarray, weights: np.ndarray) -> Solution:
-        thrust, status = saturate(self.raw_thrust(demand, weights), self.saturation)
-        return Solution(thrust, str(_labelled(status, self._deficient(weights))))
+        linear, deficient = self._plans(weights)
+        thrust, status = saturate(linear @ demand, self.saturation)
+        return Solution(thrust, str(_labelled(status, deficient)))
 
     def _solve_many(self, demands: np.ndarray, weights: np.ndarray) -> BatchSolution:
         patterns, which = np.unique(weights, axis=0, return_inverse=True)
         maps = thrust_map(self.effectiveness, patterns, self.base)
         raw = np.einsum("nmk,nk->nm", maps[which.ravel()], demands)
         thrust, status = saturate(raw, self.saturation)
-        deficient = rank_deficient(self.effectiveness, patterns) & (self.base != "pinv")
-        status = _labelled(status, deficient[which.ravel()])
+        status = _labelled(status, self._lost_rank(patterns)[which.ravel()])
         return BatchSolution(thrust, status.astype(object), np.zeros(len(demands), dtype=int))
