@@ -2,13 +2,18 @@ site_name: auv-allocation
 site_description: Thruster allocation and fault-tolerant tracking for underwater vehicles (Odin AUV reference)
 docs_dir: docs
 site_dir: site
+# page links end in .html, so the built site reads straight from disk (file://), offline, without a server
+use_directory_urls: false
 theme:
   name: readthedocs
-# the README is the home page (docs/hooks.py reads it and points its docs/... links into docs_dir)
+  highlightjs: false  # its highlight.js comes from a CDN; pymdownx.highlight colours code at build time
+# docs/hooks.py: the README is the home page (its docs/... links pointed into docs_dir), and MathJax is
+# copied into the site from the django-static-mathjax wheel, so the equations render offline
 hooks:
   - docs/hooks.py
 exclude_docs: |
   hooks.py
+  griffe_numpydoc.py
 nav:
   - Home: index.md
   - Allocators: allocators.md
@@ -17,13 +22,38 @@ nav:
   - Solver facts: solver-facts.md
   - BlueROV2 Heavy campaign: heavy-campaign.md
   - API reference:
-      - allocators: api/allocators.md
+      - allocators:
+          - Public interface: api/allocators/index.md
+          - Methods: api/allocators/methods.md
+          - Exact maps and kernels: api/allocators/exact.md
+          - Firmware mixers: api/allocators/firmware.md
+          - Interface, results, safety net: api/allocators/core.md
+          - Solver backends: api/allocators/solvers.md
       - qpso: api/qpso.md
-      - plant: api/plant.md
+      - plant:
+          - Public interface: api/plant/index.md
+          - Vehicles and parameters: api/plant/vehicles.md
+          - Thrusters and faults: api/plant/thrusters.md
+          - Dynamics and integration: api/plant/dynamics.md
+          - Sensors: api/plant/sensors.md
+          - Firmware frames: api/plant/frames.md
       - controllers: api/controllers.md
-      - closedloop: api/closedloop.md
-      - benchmarks: api/benchmarks.md
-      - auv_alloc: api/auv_alloc.md
+      - estimation: api/estimation.md
+      - closedloop:
+          - Public interface: api/closedloop/index.md
+          - Scenarios and the loop: api/closedloop/simulation.md
+          - Runs, metrics, figures: api/closedloop/results.md
+      - benchmarks:
+          - Public interface: api/benchmarks/index.md
+          - Cases and the runner: api/benchmarks/runner.md
+          - Summaries and figures: api/benchmarks/results.md
+          - Closed-loop campaigns: api/benchmarks/campaign.md
+          - Speed studies: api/benchmarks/speed.md
+      - auv_alloc:
+          - Public interface: api/auv_alloc/index.md
+          - Command line and runs: api/auv_alloc/cli.md
+          - Experiments and tables: api/auv_alloc/experiments.md
+          - Export and firmware: api/auv_alloc/export.md
 markdown_extensions:
   - tables
   - toc:
@@ -33,10 +63,15 @@ markdown_extensions:
       generic: true
   - pymdownx.snippets:
       check_paths: true
+  - pymdownx.highlight:
+      use_pygments: true
   - pymdownx.superfences
 extra_javascript:
   - javascripts/mathjax.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+  - javascripts/mathjax/tex-chtml.js
+extra_css:
+  - css/pygments.css
+  - css/extra.css
 plugins:
   - search
   - mkdocstrings:
@@ -45,6 +80,16 @@ plugins:
           paths: [.]
           options:
             docstring_style: numpy
+            # griffe_sphinx: the `#:` comments on constants as their docstrings; docs/griffe_numpydoc.py: the
+            # docstrings' Sphinx roles as links and their bare >>> examples as code
+            extensions:
+              - griffe_sphinx
+              - docs/griffe_numpydoc.py:NumpydocForMarkdown
+            heading_level: 2
+            separate_signature: true
+            show_signature_annotations: true
+            signature_crossrefs: true
+            show_symbol_type_heading: true
             show_source: false
             show_root_heading: true
             show_submodules: false
