@@ -3,14 +3,16 @@
 Each figure has a ``draw_*`` function that returns the :class:`~matplotlib.figure.Figure` and a
 function that writes it as PNG and returns the path:
 
-* :func:`draw_runtime` / :func:`runtime_distribution`: solve time per allocator, log scale.
+* :func:`draw_runtime` / :func:`runtime_distribution`: solve time per allocator, log scale, boxes
+  coloured by allocator family.
 * :func:`draw_error_vs_runtime` / :func:`error_vs_runtime`: magnitude error against solve time, one
-  point per (allocator, case).
+  point per (allocator, case), one panel per family.
 * :func:`draw_attainable_slice` / :func:`attainable_slice`: a plane through the demand space (for Odin,
   tau_N = 0) with the boundary of the attainable set, ||T*||_inf = 1 (Eq. 21), and where each
-  allocator lands for demands beyond it.
+  allocator lands for demands beyond it, one panel per family.
 
-Every allocator is drawn in its style of :mod:`benchmarks.styles` (filled markers: exact methods).
+Every allocator is drawn in its style of :mod:`benchmarks.styles` (filled markers: exact methods);
+panels that compare share their axes, and tick labels are plain numbers.
 Only a method's own answers are drawn: a row that raised or that the safety net answered (``rescue``
 other than ``none``) is the method's failure, counted in the summary, not a point of its scatter.
 """
@@ -29,6 +31,8 @@ try:
     from matplotlib.axes import Axes
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.patches import Patch
+    from matplotlib.ticker import FuncFormatter
 except ImportError as exc:  # matplotlib is the optional 'plots' extra
     raise ImportError(
         "the benchmark figures need matplotlib, the optional 'plots' extra: "
@@ -37,16 +41,29 @@ except ImportError as exc:  # matplotlib is the optional 'plots' extra
 
 import allocators
 from allocators.exact import attainable
-from benchmarks.styles import LEGEND_TITLE, style
+from benchmarks.styles import (
+    FAMILY_COLOURS,
+    LEGEND_TITLE,
+    by_family,
+    family_of,
+    plain_number,
+    plain_ticks,
+    style,
+)
 
 PathLike = str | os.PathLike[str]
 #: Axis labels of Odin's normalised demand (Eq. 12): surge force, sway force, yaw moment.
 ODIN_DOFS: tuple[str, ...] = ("tau_X", "tau_Y", "tau_N")
 
 
-def _figure(width: float, height: float) -> tuple[Figure, Axes]:
-    figure = Figure(figsize=(width, height))
+def _blank(width: float, height: float) -> Figure:
+    figure = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(figure)
+    return figure
+
+
+def _figure(width: float, height: float) -> tuple[Figure, Axes]:
+    figure = _blank(width, height)
     return figure, figure.subplots()
 
 
@@ -68,17 +85,50 @@ def _styles(names: Sequence[str]) -> dict[str, dict[str, Any]]:
     return {name: style(name, next(spare)).scatter() for name in names}
 
 
+def _family_panels(figure: Figure, families: Sequence[str]) -> list[Axes]:
+    """One panel per family, two columns, sharing both axes (so the panels compare at a glance)."""
+    columns = 1 if len(families) == 1 else 2
+    rows = (len(families) + columns - 1) // columns
+    grid = figure.subplots(rows, columns, sharex=True, sharey=True, squeeze=False)
+    for extra in grid.ravel()[len(families) :]:
+        extra.set_visible(False)
+    for axes, family in zip(grid.ravel(), families, strict=False):
+        axes.set_title(family)
+    return list(grid.ravel()[: len(families)])
+
+
+#: The runtime boxes' whiskers [percentiles]: a loaded machine's rare slow calls stay out of the scale.
+WHISKERS = (5.0, 95.0)
+
+
 def draw_runtime(results: pd.DataFrame) -> Figure:
-    """Box plot of ``solve_time`` [µs] per allocator that ran, log scale."""
+    """Box plot of ``solve_time`` [µs] per allocator that ran, grouped and coloured by family, log scale.
+
+    Boxes span the quartiles, whiskers :data:`WHISKERS`; the calls beyond them (on a shared machine,
+    mostly waits for a core, not the method's cost) are not drawn, so they do not set the scale.
+    """
     ran = _ran(results)
-    names = list(dict.fromkeys(ran["allocator"]))
-    figure, axes = _figure(max(4.0, 0.9 * len(names) + 2.0), 4.0)
-    axes.boxplot([1e6 * ran.loc[ran["allocator"] == name, "solve_time"] for name in names], showfliers=True)
-    axes.set_xticks(range(1, len(names) + 1), names, rotation=30, ha="right")
+    groups = by_family(list(dict.fromkeys(ran["allocator"])))
+    names = [name for members in groups.values() for name in members]
+    figure, axes = _figure(max(4.0, 0.55 * len(names) + 2.0), 4.0)
+    boxes = axes.boxplot(
+        [1e6 * ran.loc[ran["allocator"] == name, "solve_time"] for name in names],
+        whis=WHISKERS,
+        showfliers=False,
+        patch_artist=True,
+        widths=0.6,
+        medianprops={"color": "white", "linewidth": 1.5},
+    )
+    for box, name in zip(boxes["boxes"], names, strict=True):
+        box.set(facecolor=FAMILY_COLOURS[family_of(name)], edgecolor="0.2", alpha=0.85)
+    axes.set_xticks(range(1, len(names) + 1), names, rotation=35, ha="right")
     axes.set_yscale("log")
     axes.set_ylabel("solve time per call [µs]")
-    axes.set_title("Runtime distribution")
-    axes.grid(True, axis="y", which="both", alpha=0.3)
+    axes.set_title("Runtime per call (boxes: quartiles, whiskers: 5-95 %, white: median)")
+    axes.grid(True, axis="y", which="major", alpha=0.3)
+    plain_ticks(axes.yaxis)
+    handles = [Patch(color=FAMILY_COLOURS[family], label=family) for family in groups]
+    axes.legend(handles=handles, fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return figure
 
 
@@ -88,34 +138,36 @@ def runtime_distribution(results: pd.DataFrame, path: PathLike) -> Path:
 
 
 def draw_error_vs_runtime(results: pd.DataFrame) -> Figure:
-    """Scatter of magnitude error |tau - achieved| / |tau| against solve time, one series per allocator."""
+    """Magnitude error |tau - achieved| / |tau| against solve time, one point per (allocator, case).
+
+    One panel per allocator family (:func:`benchmarks.styles.by_family`), all panels on the same axes,
+    so a family's members are told apart by colour and marker and the families compare panel to panel.
+    """
     ran = _ran(results)
-    figure, axes = _figure(7.5, 4.5)
-    styles = _styles(list(dict.fromkeys(ran["allocator"])))
-    for name, rows in ran.groupby("allocator", sort=False):
-        axes.scatter(
-            1e6 * rows["solve_time"],
-            rows["magnitude_error"],
-            s=14,
-            alpha=0.6,
-            label=str(name),
-            **styles[str(name)],
-        )
-    axes.set_xscale("log")
-    axes.set_yscale("symlog", linthresh=1e-6)
-    axes.set_ylim(bottom=0.0)
-    axes.set_xlabel("solve time per call [µs]")
-    axes.set_ylabel("magnitude error |tau - achieved| / |tau|")
-    axes.set_title("Error vs runtime")
-    axes.legend(
-        fontsize="small",
-        markerscale=1.5,
-        title=LEGEND_TITLE,
-        title_fontsize="small",
-        loc="upper left",
-        bbox_to_anchor=(1.02, 1.0),
-    )
-    axes.grid(True, alpha=0.3)
+    names = list(dict.fromkeys(ran["allocator"]))
+    groups = by_family(names)
+    figure = _blank(10.0, 3.4 * ((len(groups) + 1) // 2) + 0.6)
+    panels = _family_panels(figure, list(groups))
+    styles = _styles(names)
+    for axes, members in zip(panels, groups.values(), strict=True):
+        for name in members:
+            rows = ran[ran["allocator"] == name]
+            axes.scatter(
+                1e6 * rows["solve_time"], rows["magnitude_error"], s=12, alpha=0.5, label=name, **styles[name]
+            )
+        axes.set_xscale("log")
+        axes.set_yscale("symlog", linthresh=1e-6)
+        axes.grid(True, alpha=0.3)
+        axes.legend(fontsize="small", markerscale=1.5, loc="center right", ncols=2)
+    panels[0].set_ylim(bottom=0.0)
+    for axes in panels:
+        plain_ticks(axes.xaxis)
+        axes.yaxis.set_major_formatter(FuncFormatter(plain_number))
+        if axes.get_subplotspec().is_last_row() or axes is panels[-1]:
+            axes.set_xlabel("solve time per call [µs]")
+        if axes.get_subplotspec().is_first_col():
+            axes.set_ylabel("|tau - achieved| / |tau|")
+    figure.suptitle(f"Error against runtime, one point per case ({LEGEND_TITLE})")
     return figure
 
 
@@ -139,8 +191,9 @@ def draw_attainable_slice(
     The attainable set is {tau : t*(tau) <= 1} and t* is positively homogeneous, so along a unit
     direction u its boundary lies at radius 1 / t*(u): the curve is exact, no contouring needed. The
     ``demands`` test demands sit ``beyond`` times outside it; each allocator's achieved tau is drawn
-    projected onto the plane (an allocator that turns the direction also leaves the plane). Allocators
-    that cannot be built are left out.
+    projected onto the plane (an allocator that turns the direction also leaves the plane). One panel
+    per allocator family, on the same axes, each with the boundary and the demands. Allocators that
+    cannot be built are left out.
     """
     b = allocators.ODIN_EFFECTIVENESS if effectiveness is None else np.asarray(effectiveness, dtype=float)
     w = np.asarray(weights, dtype=float)
@@ -157,31 +210,36 @@ def draw_attainable_slice(
     tests = in_plane(np.linspace(0.0, 2.0 * np.pi, demands, endpoint=False) + np.pi / demands)
     tests *= beyond / np.asarray(zonotope.gauge(tests))[:, None]
 
-    figure, axes = _figure(6.5, 6.0)
-    axes.fill(boundary[:, i], boundary[:, j], color="0.92", zorder=0)
-    axes.plot(boundary[:, i], boundary[:, j], color="k", lw=1.5, label="||T*||_inf = 1 (linf)")
-    axes.scatter(tests[:, i], tests[:, j], marker="x", color="k", s=40, label=f"demand ({beyond:g}x beyond)")
-    styles = _styles(allocator_names)
+    achieved: dict[str, np.ndarray] = {}
     for name in allocator_names:
         try:
             batch = allocators.create(name, b).allocate_many(tests, w)
         except (ImportError, allocators.AllocationInputError):
             continue
-        own = ~batch.rescued  # the safety net's answers are not the method's
-        axes.scatter(batch.achieved[own, i], batch.achieved[own, j], s=36, label=name, **styles[name])
+        achieved[name] = batch.achieved[~batch.rescued]  # the safety net's answers are not the method's
+    groups = by_family(list(achieved)) or {"": []}
+    figure = _blank(9.0, 4.2 * ((len(groups) + 1) // 2) + 0.6)
+    panels = _family_panels(figure, list(groups))
+    styles = _styles(list(achieved))
+    for axes, members in zip(panels, groups.values(), strict=True):
+        axes.fill(boundary[:, i], boundary[:, j], color="0.92", zorder=0)
+        axes.plot(boundary[:, i], boundary[:, j], color="k", lw=1.5, label="||T*||_inf = 1 (linf)")
+        axes.scatter(
+            tests[:, i], tests[:, j], marker="x", color="k", s=40, label=f"demand ({beyond:g}x beyond)"
+        )
+        for name in members:
+            axes.scatter(achieved[name][:, i], achieved[name][:, j], s=40, label=name, **styles[name])
+        axes.set_aspect("equal")
+        axes.grid(True, alpha=0.3)
+        axes.legend(fontsize="x-small", loc="center", framealpha=0.9)
+        plain_ticks(axes.xaxis)
+        plain_ticks(axes.yaxis)
+        if axes.get_subplotspec().is_last_row() or axes is panels[-1]:
+            axes.set_xlabel(labels[i])
+        if axes.get_subplotspec().is_first_col():
+            axes.set_ylabel(labels[j])
     fault = " ".join(f"{x:g}" for x in w)
-    axes.set_title(f"Attainable set, slice {labels[i]}-{labels[j]}, W = diag({fault})")
-    axes.set_xlabel(labels[i])
-    axes.set_ylabel(labels[j])
-    axes.set_aspect("equal")
-    axes.grid(True, alpha=0.3)
-    axes.legend(
-        fontsize="small",
-        loc="upper left",
-        bbox_to_anchor=(1.02, 1.0),
-        title=LEGEND_TITLE,
-        title_fontsize="small",
-    )
+    figure.suptitle(f"Attainable set, slice {labels[i]}-{labels[j]}, W = diag({fault}) ({LEGEND_TITLE})")
     return figure
 
 

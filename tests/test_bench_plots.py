@@ -9,7 +9,7 @@ import allocators
 from benchmarks import plots, runner
 from benchmarks.cases import build_cases
 from benchmarks.paper import TABLE_1
-from benchmarks.styles import STYLES, style
+from benchmarks.styles import FAMILIES, FAMILY_COLOURS, STYLES, by_family, family_of, plain_number, style
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -22,25 +22,40 @@ def results():
     return runner.run(cases, ["linf", "truncate", "not-registered"], jobs=1, progress=False).results
 
 
-def _legend(figure) -> list[str]:
-    (axes,) = figure.axes
+def _legend(axes) -> list[str]:
     return [text.get_text() for text in axes.get_legend().get_texts()]
 
 
-def test_error_vs_runtime_draws_one_series_per_allocator_that_ran_with_every_case(results):
+def _series(figure) -> dict[str, object]:
+    """label -> scatter collection, over every panel."""
+    return {c.get_label(): c for axes in figure.axes for c in axes.collections}
+
+
+def test_error_vs_runtime_draws_one_panel_per_family_each_allocator_with_every_case(results):
     figure = plots.draw_error_vs_runtime(results)
-    (axes,) = figure.axes
-    assert _legend(figure) == ["linf", "truncate"]  # not-registered raised on every case: not drawn
+    panels = [axes for axes in figure.axes if axes.get_visible()]
+    assert [axes.get_title() for axes in panels] == ["pseudo-inverse", "exact"]  # FAMILIES' order
+    assert [_legend(axes) for axes in panels] == [["truncate"], ["linf"]]  # not-registered raised: not drawn
     per_allocator = results[results["error"] == ""].groupby("allocator").size()
-    assert [len(series.get_offsets()) for series in axes.collections] == per_allocator.loc[
+    series = _series(figure)
+    assert {name: len(series[name].get_offsets()) for name in ("linf", "truncate")} == per_allocator.loc[
         ["linf", "truncate"]
-    ].tolist()
-    assert "µs" in axes.get_xlabel()
+    ].to_dict()
+    assert "µs" in panels[-1].get_xlabel()
+
+
+def test_family_panels_share_their_scales(results):
+    figure = plots.draw_error_vs_runtime(results)
+    first, second = (axes for axes in figure.axes if axes.get_visible())
+    assert first.get_xlim() == second.get_xlim() and first.get_ylim() == second.get_ylim()
+    slice_panels = plots.draw_attainable_slice(["linf", "scale"], weights=(0, 1, 1, 1), demands=6).axes
+    assert slice_panels[0].get_xlim() == slice_panels[1].get_xlim()
+    assert slice_panels[0].get_ylim() == slice_panels[1].get_ylim()
 
 
 def test_exact_allocators_are_filled_and_approximate_ones_hollow(results):
-    (axes,) = plots.draw_error_vs_runtime(results).axes
-    linf, truncate = axes.collections
+    series = _series(plots.draw_error_vs_runtime(results))
+    linf, truncate = series["linf"], series["truncate"]
     assert linf.get_facecolors()[0][3] > 0 and to_rgba(STYLES["linf"].colour)[:3] == tuple(
         linf.get_facecolors()[0][:3]
     )
@@ -49,21 +64,55 @@ def test_exact_allocators_are_filled_and_approximate_ones_hollow(results):
 
 def test_the_attainable_slice_leaves_out_allocators_that_cannot_be_built():
     figure = plots.draw_attainable_slice(["linf", "not-registered", "scale"], weights=(0, 1, 1, 1), demands=6)
-    (axes,) = figure.axes
-    assert _legend(figure) == ["||T*||_inf = 1 (linf)", "demand (1.2x beyond)", "linf", "scale"]
-    assert [len(series.get_offsets()) for series in axes.collections[-3:]] == [
-        6,
-        6,
-        6,
-    ]  # demands, 2 allocators
+    pseudo, exact = figure.axes
+    assert (pseudo.get_title(), exact.get_title()) == ("pseudo-inverse", "exact")
+    boundary = ["||T*||_inf = 1 (linf)", "demand (1.2x beyond)"]
+    assert _legend(pseudo) == [*boundary, "scale"] and _legend(exact) == [*boundary, "linf"]
+    for axes in (pseudo, exact):  # the demands, then the family's one allocator
+        assert [len(series.get_offsets()) for series in axes.collections[-2:]] == [6, 6]
 
 
-def test_every_registered_allocator_has_its_own_style():
+def test_runtime_boxes_are_coloured_by_family_and_load_outliers_do_not_set_the_scale(results):
+    loaded = results.copy()
+    slow = loaded.index[(loaded["allocator"] == "linf") & (loaded["error"] == "")][0]
+    loaded.loc[slow, "solve_time"] = 1.0  # one call that waited a second for a core
+    (axes,) = plots.draw_runtime(loaded).axes
+    assert axes.get_ylim()[1] < 1e5  # µs: the 1e6 µs outlier is beyond the 95 % whisker, not drawn
+    labels = [tick.get_text() for tick in axes.get_xticklabels()]
+    assert labels == ["truncate", "linf"]  # grouped by family, pseudo-inverses first
+    colours = [patch.get_facecolor()[:3] for patch in axes.patches]
+    assert colours == [to_rgba(FAMILY_COLOURS[family])[:3] for family in ("pseudo-inverse", "exact")]
+    assert _legend(axes) == ["pseudo-inverse", "exact"]
+
+
+def test_log_axes_have_plain_tick_labels(results):
+    (axes,) = plots.draw_runtime(results).axes
+    formatter = axes.yaxis.get_major_formatter()
+    assert [formatter(x) for x in (0.01, 1.0, 10.0, 1000.0, 100000.0)] == [
+        "0.01",
+        "1",
+        "10",
+        "1,000",
+        "100,000",
+    ]
+    assert [plain_number(x) for x in (0.5, 2.0, 0.0, -3.0)] == ["0.5", "2", "0", "-3"]
+
+
+def test_every_registered_allocator_has_its_own_style_and_a_family():
     assert set(allocators.names()) <= set(STYLES)
     drawn = {(s.colour, s.marker, s.exact) for s in map(style, allocators.names())}
     assert len(drawn) == len(allocators.names())
-    assert len({s.colour for s in STYLES.values()}) == len(STYLES)  # colours alone already tell them apart
-    assert style("unregistered").colour == "0.5"
+    for family in FAMILIES:  # a family shares a panel: its members' colours alone tell them apart
+        colours = [s.colour for s in STYLES.values() if s.family == family]
+        assert colours and len(set(colours)) == len(colours), family
+    assert {s.family for s in STYLES.values()} == set(FAMILIES)
+    assert style("unregistered").colour == "0.5" and family_of("unregistered") == "other"
+    assert list(by_family(["linf", "unregistered", "pinv", "px4"])) == [
+        "pseudo-inverse",
+        "exact",
+        "firmware mixer",
+        "other",
+    ]
 
 
 def test_plot_all_writes_three_pngs_and_returns_their_paths(results, tmp_path):
