@@ -46,10 +46,9 @@ from benchmarks.styles import (
     LEGEND_TITLE,
     by_family,
     family_of,
-    plain_number,
-    plain_ticks,
     style,
 )
+from closedloop.plots import plain_number, plain_ticks
 
 PathLike = str | os.PathLike[str]
 #: Axis labels of Odin's normalised demand (Eq. 12): surge force, sway force, yaw moment.
@@ -95,6 +94,16 @@ def _family_panels(figure: Figure, families: Sequence[str]) -> list[Axes]:
     for axes, family in zip(grid.ravel(), families, strict=False):
         axes.set_title(family)
     return list(grid.ravel()[: len(families)])
+
+
+def _label_outer(panels: Sequence[Axes], xlabel: str, ylabel: str) -> None:
+    """``xlabel`` under the lowest panel of each column, ``ylabel`` left of the first column's panels."""
+    columns = 1 if len(panels) == 1 else 2
+    for index, axes in enumerate(panels):
+        if index + columns >= len(panels):
+            axes.set_xlabel(xlabel)
+        if index % columns == 0:
+            axes.set_ylabel(ylabel)
 
 
 #: The runtime boxes' whiskers [percentiles]: a loaded machine's rare slow calls stay out of the scale.
@@ -163,10 +172,7 @@ def draw_error_vs_runtime(results: pd.DataFrame) -> Figure:
     for axes in panels:
         plain_ticks(axes.xaxis)
         axes.yaxis.set_major_formatter(FuncFormatter(plain_number))
-        if axes.get_subplotspec().is_last_row() or axes is panels[-1]:
-            axes.set_xlabel("solve time per call [µs]")
-        if axes.get_subplotspec().is_first_col():
-            axes.set_ylabel("|tau - achieved| / |tau|")
+    _label_outer(panels, "solve time per call [µs]", "|tau - achieved| / |tau|")
     figure.suptitle(f"Error against runtime, one point per case ({LEGEND_TITLE})")
     return figure
 
@@ -234,10 +240,7 @@ def draw_attainable_slice(
         axes.legend(fontsize="x-small", loc="center", framealpha=0.9)
         plain_ticks(axes.xaxis)
         plain_ticks(axes.yaxis)
-        if axes.get_subplotspec().is_last_row() or axes is panels[-1]:
-            axes.set_xlabel(labels[i])
-        if axes.get_subplotspec().is_first_col():
-            axes.set_ylabel(labels[j])
+    _label_outer(panels, labels[i], labels[j])
     fault = " ".join(f"{x:g}" for x in w)
     figure.suptitle(f"Attainable set, slice {labels[i]}-{labels[j]}, W = diag({fault}) ({LEGEND_TITLE})")
     return figure

@@ -8,18 +8,12 @@ apart from its siblings' (they share a panel), and its own marker; exact methods
 optimum of their problem whenever it exists) are drawn with filled markers, approximate and heuristic
 ones hollow. A name not in :data:`STYLES` (an allocator registered later, or a variant label) gets a
 grey style of its own marker, in the family ``other``.
-
-:func:`plain_ticks` gives an axis plain decimal tick labels (``0.01``, ``1``, ``100``, ``1,000``), on
-log scales too, instead of matplotlib's ``10^2`` / ``2×10^0`` and offset texts.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
-
-if TYPE_CHECKING:
-    from matplotlib.axis import Axis
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -100,36 +94,6 @@ def by_family(names: list[str]) -> dict[str, list[str]]:
     for name in names:
         groups[family_of(name)].append(name)
     return {family: members for family, members in groups.items() if members}
-
-
-def plain_number(value: float, _position: object = None) -> str:
-    """``value`` as a plain decimal tick label: ``0.001``, ``0.5``, ``2``, ``100``, ``10,000``."""
-    if value == 0:
-        return "0"
-    if abs(value) >= 1000:
-        return f"{value:,.0f}"
-    return f"{value:.6f}".rstrip("0").rstrip(".")
-
-
-def plain_ticks(axis: Axis) -> None:
-    """Plain decimal labels on ``axis`` (:func:`plain_number`), no offset text or ``×10^n``.
-
-    On a log axis the majors sit at 1, 2 and 5 per decade when the axis spans less than two decades
-    (so a short axis is still labelled) and at powers of ten otherwise; minor ticks stay unlabelled.
-    """
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, ScalarFormatter
-
-    if axis.get_scale() == "log":
-        low, high = sorted(axis.get_view_interval())
-        decades = (high / low) if low > 0 else float("inf")
-        subs = (1.0, 2.0, 5.0) if decades < 100 else (1.0,)
-        axis.set_major_locator(LogLocator(base=10, subs=subs))
-        axis.set_minor_formatter(NullFormatter())
-        axis.set_major_formatter(FuncFormatter(plain_number))
-        return
-    formatter = ScalarFormatter(useOffset=False)
-    formatter.set_scientific(False)
-    axis.set_major_formatter(formatter)
 
 
 #: The legend title that explains filled and hollow markers.

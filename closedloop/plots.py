@@ -7,15 +7,19 @@ list of written paths. :data:`PAPER_FIGURES` says which figure belongs to which 
 :func:`scenario_figures` draws one scenario's, :func:`paper_figures` the whole set for Sec. 5.
 No global matplotlib state is touched, so importing this module leaves a notebook's backend alone.
 
-What the figures add to the paper's: the fault changes are marked (dashed vertical lines, labelled with
-the new W), heading errors are the run's, wrapped to [-pi, pi), the thrusts are labelled as
-*commanded* (a run with ``delivered_i`` columns also shows the delivered thrust), and Fig. 15 keeps its
-axes on the desired path, saying which runs leave them.
+What the figures add to the paper's: every fault phase is marked and labelled, the first one too
+(dashed vertical lines at the changes, the W in force written at the top of each phase), heading
+errors are the run's, wrapped to [-pi, pi), the thrusts are labelled as *commanded* (a run with
+``delivered_i`` columns also shows the delivered thrust), and Fig. 15 keeps its axes on the desired
+path, saying which runs leave them.
 
 6-DOF scenarios have their own four, :data:`VEHICLE_FIGURES`, drawn by the same
-:func:`scenario_figures`: the 3-D track (:func:`draw_track_3d`), position and attitude errors
-(:func:`draw_pose_errors`), the commanded thrust against the vehicle's asymmetric bounds
-(:func:`draw_thrust_bounds`) and the delivered against the commanded thrust (:func:`draw_delivered`).
+:func:`scenario_figures`: the track seen from above and from the side with the position error over
+time (:func:`draw_track_views`), position and attitude errors (:func:`draw_pose_errors`), the
+commanded thrust against the vehicle's asymmetric bounds (:func:`draw_thrust_bounds`) and the
+delivered against the commanded thrust (:func:`draw_delivered`). Panels that compare share their
+scales; tick labels are plain numbers (:func:`plain_ticks`), never ``10^n`` or an offset. A vehicle
+that is not registered is passed in: ``scenario_figures(..., vehicle=mine)``.
 """
 
 from __future__ import annotations
@@ -33,8 +37,10 @@ from closedloop.schema import Columns
 
 try:
     from matplotlib.axes import Axes
+    from matplotlib.axis import Axis
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, ScalarFormatter
 except ImportError as exc:  # matplotlib is the optional 'plots' extra
     raise ImportError(
         "the closed-loop figures need matplotlib, the optional 'plots' extra: "
@@ -48,6 +54,34 @@ if TYPE_CHECKING:
 COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange", "tab:brown", "tab:pink")
 #: Fig. 15's track axes span the desired path plus this margin [m]; runs leaving it are named.
 TRACK_MARGIN = 1.0
+
+
+def plain_number(value: float, _position: object = None) -> str:
+    """``value`` as a plain decimal tick label: ``0.001``, ``0.5``, ``2``, ``100``, ``10,000``."""
+    if value == 0:
+        return "0"
+    if abs(value) >= 1000:
+        return f"{value:,.0f}"
+    return f"{value:.6f}".rstrip("0").rstrip(".")
+
+
+def plain_ticks(axis: Axis) -> None:
+    """Plain decimal labels on ``axis`` (:func:`plain_number`), no offset text and no ``×10^n``.
+
+    On a log axis the labelled ticks sit at 1, 2 and 5 per decade when the axis spans less than two
+    decades (so a short axis is still labelled) and at the powers of ten otherwise; the minor ticks
+    stay unlabelled.
+    """
+    if axis.get_scale() == "log":
+        low, high = sorted(axis.get_view_interval())
+        subs = (1.0, 2.0, 5.0) if low > 0 and high / low < 100 else (1.0,)
+        axis.set_major_locator(LogLocator(base=10, subs=subs))
+        axis.set_minor_formatter(NullFormatter())
+        axis.set_major_formatter(FuncFormatter(plain_number))
+        return
+    formatter = ScalarFormatter(useOffset=False)
+    formatter.set_scientific(False)
+    axis.set_major_formatter(formatter)
 
 
 def _coloured(runs: Runs) -> Iterator[tuple[str, tuple[str, pd.DataFrame]]]:
@@ -76,10 +110,17 @@ def fault_changes(run: pd.DataFrame) -> list[tuple[float, tuple[float, ...]]]:
     return [(float(t[i]), tuple(float(w) for w in weights[i])) for i in changed]
 
 
-def _mark(axes: Axes, changes: list[tuple[float, str]], label: bool) -> None:
-    """A dashed vertical line at each (t, text) of ``changes``; ``label``: with the text beside it."""
-    for t, text in changes:
-        axes.axvline(t, color="0.35", lw=0.9, ls="--", zorder=1)
+#: The white ground under a fault phase's label, so the curves it sits on do not hide it.
+LABEL_GROUND = {"boxstyle": "square,pad=0.15", "facecolor": "white", "edgecolor": "none", "alpha": 0.85}
+
+
+def _mark(axes: Axes, phases: list[tuple[float, str]], label: bool) -> None:
+    """Each fault phase (start t, text) of ``phases``: a dashed vertical line where a phase begins after
+    the first, and with ``label`` the phase's text at the top of the axes, on a white ground so the
+    curves under it do not hide it."""
+    for number, (t, text) in enumerate(phases):
+        if number:
+            axes.axvline(t, color="0.35", lw=0.9, ls="--", zorder=1)
         if label:
             axes.annotate(
                 text,
@@ -89,17 +130,27 @@ def _mark(axes: Axes, changes: list[tuple[float, str]], label: bool) -> None:
                 textcoords="offset points",
                 va="top",
                 fontsize=7,
-                color="0.25",
+                color="0.2",
+                bbox={
+                    "boxstyle": "square,pad=0.15",
+                    "facecolor": "white",
+                    "edgecolor": "none",
+                    "alpha": 0.85,
+                },
+                zorder=6,
             )
 
 
+def fault_phases(run: pd.DataFrame) -> list[tuple[float, str]]:
+    """(start t, "W = diag(...)") of every fault phase of ``run``, the first (from the run's start) too."""
+    weights = run[list(Columns.of(run).per_thruster("weight"))].to_numpy()
+    starts = [(float(run["t"].iloc[0]), tuple(float(w) for w in weights[0])), *fault_changes(run)]
+    return [(t, "W = diag(" + " ".join(f"{w:g}" for w in phase) + ")") for t, phase in starts]
+
+
 def _mark_faults(axes: Axes, run: pd.DataFrame, label: bool = True) -> None:
-    """A dashed vertical line at every fault change; ``label``: with the new W written beside it."""
-    texts = [
-        (t, "fault change: W = diag(" + " ".join(f"{w:g}" for w in weights) + ")")
-        for t, weights in fault_changes(run)
-    ]
-    _mark(axes, texts, label)
+    """Every fault phase of ``run`` marked (:func:`fault_phases`); ``label``: with its W written in."""
+    _mark(axes, fault_phases(run), label)
 
 
 def draw_tracking(runs: Runs, title: str = "") -> Figure:
@@ -221,9 +272,9 @@ def _thruster_ids(run: pd.DataFrame) -> list[str]:
 
 
 def _thruster_grid(figure: Figure, count: int) -> list[Axes]:
-    """One panel per thruster, two columns, sharing the time axis."""
+    """One panel per thruster, two columns, sharing the time axis and the thrust scale."""
     rows = (count + 1) // 2
-    grid = figure.subplots(rows, 2, sharex=True, squeeze=False)
+    grid = figure.subplots(rows, 2, sharex=True, sharey=True, squeeze=False)
     for extra in grid.ravel()[count:]:
         extra.set_visible(False)
     return list(grid.ravel()[:count])
@@ -253,23 +304,61 @@ def weight_changes(run: pd.DataFrame) -> list[tuple[float, str]]:
     return changes
 
 
+def weight_phases(run: pd.DataFrame) -> list[tuple[float, str]]:
+    """The first phase (``healthy``, or the weights below 1: ``w5 0``) and then :func:`weight_changes`."""
+    first = run[list(Columns.of(run).per_thruster("weight"))].to_numpy()[0]
+    faulty = [f"w{j + 1} {w:g}" for j, w in enumerate(first) if w != 1.0]
+    start = ", ".join(faulty) if faulty else "healthy"
+    return [(float(run["t"].iloc[0]), start), *weight_changes(run)]
+
+
 def _mark_weight_changes(axes: Axes, run: pd.DataFrame, label: bool = True) -> None:
-    """A dashed vertical line per fault change; ``label``: with the weights that changed beside it."""
-    _mark(axes, weight_changes(run), label)
+    """Every fault phase of ``run`` marked (:func:`weight_phases`); ``label``: with what changed."""
+    _mark(axes, weight_phases(run), label)
 
 
-def draw_track_3d(runs: Runs, title: str = "") -> Figure:
-    """Each run's 3-D track (x, y, z; NED, depth axis pointing down), the desired path dashed, on top."""
-    figure = _figure(7, 6)
-    axes = figure.add_subplot(projection="3d", computed_zorder=False)
-    for colour, (label, run) in _coloured(runs):
-        axes.plot(run["x"], run["y"], run["z"], color=colour, lw=1.2, label=label, zorder=2)
-        axes.plot(run["x"].iloc[:1], run["y"].iloc[:1], run["z"].iloc[:1], "o", color=colour, ms=4, zorder=3)
+def _widths(count: int) -> list[float]:
+    """Line widths from thick to thin, so a run drawn later over an earlier one leaves it visible."""
+    return [max(0.8, 2.6 - 0.6 * k) for k in range(count)]
+
+
+def draw_track_views(runs: Runs, title: str = "") -> Figure:
+    """The track seen from above (x-y) and from the side (depth z, pointing down, against x or y), each
+    run thick to thin with its start marked and the desired path on top, thin and dashed; and the
+    position error ``e_pos`` over time, log scale, where the views cannot show how close a run holds.
+
+    The side view's horizontal axis is the one along which the desired path moves most, and it has the
+    same limits as that axis in the top view.
+    """
     first = next(iter(runs.values()))
-    axes.plot(first["x_d"], first["y_d"], first["z_d"], color="k", ls="--", lw=0.9, label="desired", zorder=5)
-    axes.invert_zaxis()
-    axes.set(xlabel="x (north) [m]", ylabel="y (east) [m]", zlabel="z (down) [m]", title=title or "Track")
-    axes.legend(loc="upper left", fontsize=8)
+    along = "x" if np.ptp(first["x_d"]) >= np.ptp(first["y_d"]) else "y"
+    names = {"x": "x (north) [m]", "y": "y (east) [m]"}
+    figure = _figure(13, 4.6)
+    top, side, error = figure.subplots(1, 3, width_ratios=(1.0, 1.0, 1.15))
+    for (colour, (label, run)), width in zip(_coloured(runs), _widths(len(runs)), strict=True):
+        top.plot(run["y"], run["x"], color=colour, lw=width, label=label, zorder=2)
+        side.plot(run[along], run["z"], color=colour, lw=width, label=label, zorder=2)
+        top.plot(run["y"].iloc[:1], run["x"].iloc[:1], "o", color=colour, ms=5, zorder=3)
+        side.plot(run[along].iloc[:1], run["z"].iloc[:1], "o", color=colour, ms=5, zorder=3)
+        error.semilogy(run["t"], run["e_pos"].clip(lower=1e-6), color=colour, lw=1.1, label=label)
+    top.plot(first["y_d"], first["x_d"], color="k", ls="--", lw=0.9, label="desired", zorder=5)
+    side.plot(first[along + "_d"], first["z_d"], color="k", ls="--", lw=0.9, label="desired", zorder=5)
+    top.set(xlabel=names["y"], ylabel=names["x"], title="from above (north up)", aspect="equal")
+    side.set(xlabel=names[along], ylabel="z (down) [m]", title="from the side")
+    side.set_xlim(top.get_ylim() if along == "x" else top.get_xlim())
+    side.invert_yaxis()
+    for ax in (top, side):
+        ax.grid(alpha=0.3)
+        plain_ticks(ax.xaxis)
+        plain_ticks(ax.yaxis)
+    _mark_weight_changes(error, first)
+    error.set(xlabel="t [s]", ylabel="position error |e| [m]", title="position error")
+    error.grid(alpha=0.3, which="major")
+    plain_ticks(error.yaxis)
+    figure.suptitle(title or "Track")
+    figure.legend(
+        *top.get_legend_handles_labels(), loc="outside lower center", ncols=len(runs) + 1, fontsize=8
+    )
     return figure
 
 
@@ -279,7 +368,7 @@ def draw_pose_errors(runs: Runs, title: str = "") -> Figure:
     Angles as the run wraps them ([-pi, pi)); fault changes are marked on every panel.
     """
     figure = _figure(11, 6.5)
-    grid = figure.subplots(3, 2, sharex=True)
+    grid = figure.subplots(3, 2, sharex=True, sharey="col")  # metres on the left, degrees on the right
     panels = [*grid[:, 0], *grid[:, 1]]
     for colour, (label, run) in _coloured(runs):
         for ax, (column, _, factor) in zip(panels, POSE_ERRORS, strict=True):
@@ -290,6 +379,7 @@ def draw_pose_errors(runs: Runs, title: str = "") -> Figure:
         _mark_weight_changes(ax, first, label=number in (0, 3))
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
+        plain_ticks(ax.yaxis)
     grid[0, 0].set_title("Position errors")
     grid[0, 1].set_title("Attitude errors")
     figure.suptitle(title or "Tracking errors")
@@ -320,8 +410,8 @@ def draw_thrust_bounds(runs: Runs, title: str = "", vehicle: Vehicle | None = No
         ax.axhline(lower[j], color="0.4", lw=0.9)
         _mark_weight_changes(ax, first, label=number in (0, 1))
         ax.set_ylabel(_thruster_label(made_by, i), fontsize=8)
-        margin = 0.1 * (upper[j] - lower[j])
-        ax.set_ylim(lower[j] - margin, upper[j] + margin)
+    margin = 0.1 * float(np.max(upper) - np.min(lower))
+    axes[0].set_ylim(float(np.min(lower)) - margin, float(np.max(upper)) + margin)  # shared by every panel
     figure.suptitle(title or "Commanded thrust and its bounds")
     figure.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=3, fontsize=8)
     for ax in axes[-2:]:
@@ -367,7 +457,7 @@ plot_tracking = _writer(draw_tracking)
 plot_errors = _writer(draw_errors)
 plot_thrusts = _writer(draw_thrusts)
 plot_comparison = _writer(draw_comparison)
-plot_track_3d = _writer(draw_track_3d)
+plot_track_views = _writer(draw_track_views)
 plot_pose_errors = _writer(draw_pose_errors)
 plot_thrust_bounds = _writer(draw_thrust_bounds)
 plot_delivered = _writer(draw_delivered)
@@ -376,12 +466,18 @@ plot_delivered = _writer(draw_delivered)
 @dataclass(frozen=True)
 class RunFigure:
     """One figure of a scenario's runs: its file name, title, the function that draws it, and its number
-    in the paper (Figs. 9-15; ``None`` beyond the paper)."""
+    in the paper (Figs. 9-15; ``None`` beyond the paper). ``by_vehicle``: ``draw`` also takes the
+    vehicle (``vehicle=``), for its thrusters' names and bounds."""
 
     file: str
     title: str
-    draw: Callable[[Runs, str], Figure]
+    draw: Callable[..., Figure]
     number: int | None = None
+    by_vehicle: bool = False
+
+    def drawn(self, runs: Runs, title: str, vehicle: Vehicle | None = None) -> Figure:
+        """``draw(runs, title)``, with ``vehicle=vehicle`` where the figure needs the vehicle."""
+        return self.draw(runs, title, vehicle=vehicle) if self.by_vehicle else self.draw(runs, title)
 
 
 #: Odin's scenarios' figures, numbered as in the paper.
@@ -400,10 +496,10 @@ PAPER_FIGURES: dict[str, tuple[RunFigure, ...]] = {
 }
 #: The figures of every 6-DOF scenario, titled after it.
 VEHICLE_FIGURES: tuple[RunFigure, ...] = (
-    RunFigure("track_3d.png", "3-D track", draw_track_3d),
+    RunFigure("track_views.png", "track from above and the side, position error", draw_track_views),
     RunFigure("pose_errors.png", "position and attitude errors", draw_pose_errors),
-    RunFigure("thrust_bounds.png", "commanded thrust and its bounds", draw_thrust_bounds),
-    RunFigure("delivered_thrust.png", "delivered and commanded thrust", draw_delivered),
+    RunFigure("thrust_bounds.png", "commanded thrust and its bounds", draw_thrust_bounds, by_vehicle=True),
+    RunFigure("delivered_thrust.png", "delivered and commanded thrust", draw_delivered, by_vehicle=True),
 )
 
 
@@ -415,13 +511,19 @@ def figures_of(scenario: str) -> tuple[tuple[RunFigure, str], ...]:
     return tuple((figure, f"{scenario}: {figure.title}") for figure in VEHICLE_FIGURES)
 
 
-def scenario_figures(scenario: str, runs: Runs, directory: str | Path) -> list[Path]:
-    """The figures of one scenario (:func:`figures_of`) drawn from ``runs`` into ``directory``."""
+def scenario_figures(
+    scenario: str, runs: Runs, directory: str | Path, vehicle: Vehicle | None = None
+) -> list[Path]:
+    """The figures of one scenario (:func:`figures_of`) drawn from ``runs`` into ``directory``.
+
+    ``vehicle``: the runs' vehicle, needed where it is not registered (default: the registered vehicle
+    the runs name, :func:`run_vehicle`).
+    """
     out = Path(directory)
     return [
         path
         for figure, title in figures_of(scenario)
-        for path in _save(figure.draw(runs, title), out / figure.file)
+        for path in _save(figure.drawn(runs, title, vehicle), out / figure.file)
     ]
 
 

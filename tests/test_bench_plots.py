@@ -9,7 +9,8 @@ import allocators
 from benchmarks import plots, runner
 from benchmarks.cases import build_cases
 from benchmarks.paper import TABLE_1
-from benchmarks.styles import FAMILIES, FAMILY_COLOURS, STYLES, by_family, family_of, plain_number, style
+from benchmarks.styles import FAMILIES, FAMILY_COLOURS, STYLES, by_family, family_of, style
+from closedloop.plots import plain_number
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

@@ -351,7 +351,7 @@ def test_simulate_a_6_dof_scenario_writes_its_runs_metrics_and_figures(capsys, t
         "metrics.csv",
         "pose_errors.png",
         "thrust_bounds.png",
-        "track_3d.png",
+        "track_views.png",
         "with-fa-linf.csv",
         "without-fa-pinv.csv",
     ]

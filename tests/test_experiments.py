@@ -202,6 +202,6 @@ def test_the_index_ends_with_the_bluerov2_heavy_study(quick_reproduction):
     assert set(study["scenario"]) == {"helix", "lawnmower", "station-keeping", "helix-fast"}
     shared = study[study["note"].fillna("") != ""]
     assert set(zip(shared["allocator"], shared["rate_box"], strict=True)) == {("hybrid", True)}
-    assert "![track_3d](bluerov2-heavy/helix-fast/track_3d.png)" in heavy
+    assert "![track_views](bluerov2-heavy/helix-fast/track_views.png)" in heavy
     healthy = pd.read_csv(out / "bluerov2-heavy" / "healthy.csv")
     assert healthy["controller"].tolist() == ["cascaded", "pid", "cascaded", "pid"]

@@ -63,13 +63,14 @@ def _vertical_lines(axes) -> list[float]:
     return [line.get_xdata()[0] for line in axes.lines if len(set(line.get_xdata())) == 1]
 
 
-def test_fault_changes_are_found_and_marked_on_the_error_and_thrust_figures():
+def test_every_fault_phase_is_marked_and_labelled_the_first_one_too():
     run = _frame()
     assert fault_changes(run) == [(10.0, (1.0, 0.75, 0.5, 1.0))]
     for figure in (draw_errors({"with FA": run}), draw_thrusts({"with FA": run})):
         assert all(_vertical_lines(axes) == [10.0] for axes in figure.axes)
-        notes = [text.get_text() for text in figure.axes[0].texts]
-        assert notes == ["fault change: W = diag(1 0.75 0.5 1)"]
+        notes = [(text.xy[0], text.get_text()) for text in figure.axes[0].texts]
+        assert notes == [(0.0, "W = diag(0 1 1 1)"), (10.0, "W = diag(1 0.75 0.5 1)")]
+        assert not any(axes.texts for axes in figure.axes[1:])  # labelled once, on the top panel
 
 
 def test_heading_errors_are_drawn_as_the_run_wrapped_them():
