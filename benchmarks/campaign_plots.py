@@ -23,6 +23,8 @@ except ImportError as exc:  # matplotlib is the optional 'plots' extra
         "pip install 'auv-allocation[plots]'"
     ) from exc
 
+from closedloop.plots import plain_ticks
+
 PathLike = str | os.PathLike[str]
 
 
@@ -55,6 +57,8 @@ def draw_ratio_vs_thrust(summary: pd.DataFrame, threshold: float = 5.0) -> Figur
         ylabel="RMS error without FA / with FA",
         title="No-FA / FA RMS position error, final window (median, 5-95 %)",
     )
+    plain_ticks(axes.xaxis)
+    plain_ticks(axes.yaxis)
     axes.legend(fontsize="small")
     return figure
 
@@ -73,8 +77,10 @@ def draw_rms_by_allocator(results: pd.DataFrame, max_thrust: float | None = None
     chosen = results if max_thrust is None else results[results["max_thrust"] == max_thrust]
     panels = sorted(chosen["conditions"].unique())
     figure = Figure(figsize=(3.6 * max(len(panels), 1), 4.0), layout="constrained")
+    shared = None  # one y scale for every panel, so the conditions compare at a glance
     for index, conditions in enumerate(panels):
-        axes = figure.add_subplot(1, len(panels), index + 1)
+        axes = figure.add_subplot(1, len(panels), index + 1, sharey=shared)
+        shared = shared or axes
         here = chosen[chosen["conditions"] == conditions]
         groups = sorted(here.groupby(["allocator", "fault_knowledge"]), key=lambda item: item[0])
         axes.boxplot(
@@ -82,6 +88,8 @@ def draw_rms_by_allocator(results: pd.DataFrame, max_thrust: float | None = None
             tick_labels=[f"{a}\n{k}" for (a, k), _ in groups],
         )
         axes.set(yscale="log", title=conditions, ylabel="RMS position error [m]" if index == 0 else "")
+    if shared is not None:
+        plain_ticks(shared.yaxis)  # the panels share it
     where = "all T_m" if max_thrust is None else f"T_m = {max_thrust:g} N"
     figure.suptitle(f"RMS position error of the final window, per allocator and fault knowledge ({where})")
     return figure

@@ -121,3 +121,46 @@ def test_plot_all_writes_three_pngs_and_returns_their_paths(results, tmp_path):
     assert [p.name for p in paths] == ["runtime.png", "error_vs_runtime.png", "attainable_slice.png"]
     for path in paths:
         assert path.read_bytes()[:8] == PNG
+
+
+def test_campaign_panels_share_one_scale_and_ratios_have_plain_ticks():
+    import numpy as np
+    import pandas as pd
+
+    from benchmarks import campaign_plots
+
+    rows = [
+        {
+            "conditions": c,
+            "allocator": a,
+            "fault_knowledge": "true",
+            "max_thrust": 80.0,
+            "rms_position_error": e,
+        }
+        for c, scale in (("ideal", 1e-4), ("lab-tank", 1e-1))
+        for a in ("linf", "pinv")
+        for e in scale * np.array([1.0, 2.0, 3.0])
+    ]
+    panels = campaign_plots.draw_rms_by_allocator(pd.DataFrame(rows)).axes
+    assert len(panels) == 2 and panels[0].get_ylim() == panels[1].get_ylim()
+    assert panels[0].get_ylim()[0] < 1e-4 and panels[0].get_ylim()[1] > 0.3  # both panels' data on it
+    summary = pd.DataFrame(
+        {
+            "conditions": "ideal",
+            "allocator": "linf",
+            "fault_knowledge": "true",
+            "max_thrust": [20.0, 40.0, 80.0],
+            "median": [2.0, 3.0, 4.0],
+            "p5": [1.5, 2.5, 3.5],
+            "p95": [2.5, 3.5, 6.0],
+            "n": 3,
+        }
+    )
+    (axes,) = campaign_plots.draw_ratio_vs_thrust(summary).axes
+    figure = axes.get_figure()
+    figure.canvas.draw()
+    labels = [t.get_text() for t in axes.get_yticklabels() if t.get_text()]
+    assert labels and all(
+        "10^" not in label and "times" not in label and "$" not in label for label in labels
+    )
+    assert "2" in labels and "5" in labels  # a short log axis is still labelled, in plain numbers
