@@ -57,12 +57,11 @@ TRACK_MARGIN = 1.0
 
 
 def plain_number(value: float, _position: object = None) -> str:
-    """``value`` as a plain decimal tick label: ``0.001``, ``0.5``, ``2``, ``100``, ``10,000``."""
-    if value == 0:
-        return "0"
+    """``value`` as a plain decimal tick label: ``0.00001``, ``0.5``, ``2``, ``100``, ``10,000``
+    (at most 6 significant digits)."""
     if abs(value) >= 1000:
         return f"{value:,.0f}"
-    return f"{value:.6f}".rstrip("0").rstrip(".")
+    return np.format_float_positional(value, precision=6, fractional=False, trim="-")
 
 
 def plain_ticks(axis: Axis) -> None:
@@ -87,6 +86,11 @@ def plain_ticks(axis: Axis) -> None:
 def _coloured(runs: Runs) -> Iterator[tuple[str, tuple[str, pd.DataFrame]]]:
     """(colour, (label, run)) for every run: the colours repeat rather than runs being dropped."""
     return zip(itertools.cycle(COLOURS), runs.items())
+
+
+def _widths(count: int) -> list[float]:
+    """Line widths from thick to thin, so a run drawn later over an earlier one leaves it visible."""
+    return [max(1.0, 2.4 - 0.5 * k) for k in range(count)]
 
 
 def _figure(width: float, height: float) -> Figure:
@@ -117,7 +121,8 @@ LABEL_GROUND = {"boxstyle": "square,pad=0.15", "facecolor": "white", "edgecolor"
 def _mark(axes: Axes, phases: list[tuple[float, str]], label: bool) -> None:
     """Each fault phase (start t, text) of ``phases``: a dashed vertical line where a phase begins after
     the first, and with ``label`` the phase's text at the top of the axes, on a white ground so the
-    curves under it do not hide it."""
+    curves under it do not hide it; every other label one line lower, so a short phase's label and
+    the next one's do not run into each other."""
     for number, (t, text) in enumerate(phases):
         if number:
             axes.axvline(t, color="0.35", lw=0.9, ls="--", zorder=1)
@@ -126,7 +131,7 @@ def _mark(axes: Axes, phases: list[tuple[float, str]], label: bool) -> None:
                 text,
                 (t, 1.0),
                 xycoords=("data", "axes fraction"),
-                xytext=(3, -3),
+                xytext=(3, -3 - 10 * (number % 2)),
                 textcoords="offset points",
                 va="top",
                 fontsize=7,
@@ -159,8 +164,8 @@ def draw_tracking(runs: Runs, title: str = "") -> Figure:
     width, height = (float(first[c].max() - first[c].min()) + 1.0 for c in ("x_d", "y_d"))
     figure = _figure(max(6.0, min(12.0, 5.0 * width / height)), 5)
     axes = figure.subplots()
-    for colour, (label, run) in _coloured(runs):
-        axes.plot(run["x"], run["y"], color=colour, lw=1.4, label=label)
+    for (colour, (label, run)), width in zip(_coloured(runs), _widths(len(runs)), strict=True):
+        axes.plot(run["x"], run["y"], color=colour, lw=width, label=label)
         axes.plot(run["x"].iloc[0], run["y"].iloc[0], "o", color=colour, ms=4)
     axes.plot(first["x_d"], first["y_d"], color="k", ls="--", lw=0.8, label="desired", zorder=5)
     axes.set(xlabel="x [m]", ylabel="y [m]", title=title or "Tracking", aspect="equal")
@@ -172,10 +177,10 @@ def draw_errors(runs: Runs, title: str = "") -> Figure:
     """Figs. 10 and 13: tracking errors e_x, e_y and e_psi (as the run wraps it, [-pi, pi)) over time."""
     figure = _figure(7, 6.5)
     axes = figure.subplots(3, 1, sharex=True)
-    for colour, (label, run) in _coloured(runs):
+    for (colour, (label, run)), width in zip(_coloured(runs), _widths(len(runs)), strict=True):
         values = {"e_x": run["e_x"], "e_y": run["e_y"], "e_psi": run["e_psi"]}
         for ax, column in zip(axes, values, strict=True):
-            ax.plot(run["t"], values[column], color=colour, lw=1.0, label=label)
+            ax.plot(run["t"], values[column], color=colour, lw=width, label=label)
     first = next(iter(runs.values()))
     for number, (ax, name) in enumerate(zip(axes, ("e_x [m]", "e_y [m]", "e_psi [rad]"), strict=True)):
         _mark_faults(ax, first, label=number == 0)
@@ -317,14 +322,10 @@ def _mark_weight_changes(axes: Axes, run: pd.DataFrame, label: bool = True) -> N
     _mark(axes, weight_phases(run), label)
 
 
-def _widths(count: int) -> list[float]:
-    """Line widths from thick to thin, so a run drawn later over an earlier one leaves it visible."""
-    return [max(0.8, 2.6 - 0.6 * k) for k in range(count)]
-
-
 def draw_track_views(runs: Runs, title: str = "") -> Figure:
     """The track seen from above (x-y) and from the side (depth z, pointing down, against x or y), each
-    run thick to thin with its start marked and the desired path on top, thin and dashed; and the
+    run thick to thin with its start marked and the desired path on top, thin and dashed, its end
+    marked ``x`` (all there is of a station to hold); and the
     position error ``e_pos`` over time, log scale, where the views cannot show how close a run holds.
 
     The side view's horizontal axis is the one along which the desired path moves most, and it has the
@@ -341,8 +342,10 @@ def draw_track_views(runs: Runs, title: str = "") -> Figure:
         top.plot(run["y"].iloc[:1], run["x"].iloc[:1], "o", color=colour, ms=5, zorder=3)
         side.plot(run[along].iloc[:1], run["z"].iloc[:1], "o", color=colour, ms=5, zorder=3)
         error.semilogy(run["t"], run["e_pos"].clip(lower=1e-6), color=colour, lw=1.1, label=label)
-    top.plot(first["y_d"], first["x_d"], color="k", ls="--", lw=0.9, label="desired", zorder=5)
-    side.plot(first[along + "_d"], first["z_d"], color="k", ls="--", lw=0.9, label="desired", zorder=5)
+    for ax, (horizontal, vertical) in ((top, ("y_d", "x_d")), (side, (f"{along}_d", "z_d"))):
+        ax.plot(first[horizontal], first[vertical], color="k", ls="--", lw=0.9, label="desired", zorder=5)
+        end = (first[horizontal].iloc[-1], first[vertical].iloc[-1])  # a station to hold is a point
+        ax.plot(*end, "x", color="k", ms=7, mew=1.5, label="desired at the end", zorder=6)
     top.set(xlabel=names["y"], ylabel=names["x"], title="from above (north up)", aspect="equal")
     side.set(xlabel=names[along], ylabel="z (down) [m]", title="from the side")
     side.set_xlim(top.get_ylim() if along == "x" else top.get_xlim())
@@ -352,7 +355,7 @@ def draw_track_views(runs: Runs, title: str = "") -> Figure:
         plain_ticks(ax.xaxis)
         plain_ticks(ax.yaxis)
     _mark_weight_changes(error, first)
-    error.set(xlabel="t [s]", ylabel="position error |e| [m]", title="position error")
+    error.set(xlabel="t [s]", ylabel="position error |e| [m]", title="position error (below 1 µm: at 1 µm)")
     error.grid(alpha=0.3, which="major")
     plain_ticks(error.yaxis)
     figure.suptitle(title or "Track")
@@ -370,10 +373,10 @@ def draw_pose_errors(runs: Runs, title: str = "") -> Figure:
     figure = _figure(11, 6.5)
     grid = figure.subplots(3, 2, sharex=True, sharey="col")  # metres on the left, degrees on the right
     panels = [*grid[:, 0], *grid[:, 1]]
-    for colour, (label, run) in _coloured(runs):
+    for (colour, (label, run)), width in zip(_coloured(runs), _widths(len(runs)), strict=True):
         for ax, (column, _, factor) in zip(panels, POSE_ERRORS, strict=True):
             values = run[column].to_numpy()
-            ax.plot(run["t"], factor * values, color=colour, lw=1.0, label=label)
+            ax.plot(run["t"], factor * values, color=colour, lw=width, label=label)
     first = next(iter(runs.values()))
     for number, (ax, (_, name, _)) in enumerate(zip(panels, POSE_ERRORS, strict=True)):
         _mark_weight_changes(ax, first, label=number in (0, 3))

@@ -96,7 +96,14 @@ def test_log_axes_have_plain_tick_labels(results):
         "1,000",
         "100,000",
     ]
-    assert [plain_number(x) for x in (0.5, 2.0, 0.0, -3.0)] == ["0.5", "2", "0", "-3"]
+    assert [plain_number(x) for x in (0.5, 2.0, 0.0, -3.0, 1e-7, 0.1 + 0.2)] == [
+        "0.5",
+        "2",
+        "0",
+        "-3",
+        "0.0000001",
+        "0.3",
+    ]
 
 
 def test_every_registered_allocator_has_its_own_style_and_a_family():

@@ -60,7 +60,7 @@ def test_the_track_is_seen_from_above_and_the_side_with_the_desired_path_dashed_
     assert [ax.get_title() for ax in (top, side, error)] == [
         "from above (north up)",
         "from the side",
-        "position error",
+        "position error (below 1 µm: at 1 µm)",
     ]
     for ax, (horizontal, vertical) in ((top, ("y_d", "x_d")), (side, ("x_d", "z_d"))):
         lines = {line.get_label(): line for line in ax.get_lines()}
@@ -76,7 +76,7 @@ def test_the_track_is_seen_from_above_and_the_side_with_the_desired_path_dashed_
     lower, upper = side.get_ylim()
     assert lower > upper  # depth (z down) drawn pointing down
     assert side.get_xlim() == pytest.approx(top.get_ylim())  # x north: the same scale in both views
-    assert _labels(figure) == ["with FA", "without FA", "desired"]
+    assert _labels(figure) == ["with FA", "without FA", "desired", "desired at the end"]
 
 
 def test_the_position_error_is_drawn_over_time_on_a_log_scale_with_every_fault_phase(runs):
