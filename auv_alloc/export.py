@@ -21,8 +21,12 @@ these weights and bounds (:func:`allocators.kernel_map.weighted_map`: the layout
    direction-preserving scaling), and clipped to [lower, upper] against rounding.
 
 Every level of one dimension gets the same number of planes (padding planes score 0 and never win), so
-the C code writes each dimension's scoring out, the argmax as a tree of selects without branches (the
-first facet wins ties, as ``numpy.argmax`` in the reference). No recursion (the loop over the levels
+the C code writes each dimension's scoring as a loop of constant trip count over planes stored
+contiguously, and the argmax as a tree of integer selects, which compilers emit as conditional moves
+(the first facet wins ties, as ``numpy.argmax`` in the reference). The demand's check and the final
+scaling and clip are written out with fabs, max and min, so that the only branches left are the walk's
+own (does the plane end it?): on random demands a mispredicted branch costs about as much as a level's
+scoring. No recursion (the loop over the levels
 of one path, unrolled by dimension), no allocation, ``static const`` tables in ``double`` or ``float``.
 The levels are stored by dimension, and the levels of one dimension have the same numbers of planes
 and columns (padding columns write a scratch thrust), so a level's tables are found from its index among
@@ -74,10 +78,11 @@ class FlatMap:
     column : (C,) int
         The thruster of each level column (m for a padding column).
     normal : (sum of r over planes,) float
-        The unit normals h, r entries per plane, in their level's coordinates.
+        The unit normals h in their level's coordinates, per level r rows over its planes (row i: the
+        i-th entries of its planes' normals), so the scoring loops run over contiguous planes.
     inverse : (2P,) float
-        1 / d(+h) and 1 / d(-h) per plane (0 where the plane is no facet of the live zonotope, inf where
-        d = 0, which happens only below such planes).
+        Per level two rows over its planes: 1 / d(+h), then 1 / d(-h) (0 where the plane is no facet of
+        the live zonotope, inf where d = 0, which happens only below such planes).
     out : (sum of 2n over planes,) float
         Per facet (2 per plane) and level column: the out-of-plane thrust per unit t.
     shift : (sum of 2 (r - 1) over planes,) float
@@ -117,18 +122,18 @@ class FlatMap:
         """The 2 P_0 facet scores of level 0 for ``demand`` (k,), what the C code computes first; their
         largest is t* (the map is homogeneous, so the demand need not be scaled for this)."""
         r, p0, p1, start = (self._field(0, name) for name in ("r", "p0", "p1", "normal"))
-        s = self.normal[start : start + (p1 - p0) * r].reshape(-1, r) @ demand
-        return np.stack([s, -s], axis=1).ravel() * self.inverse[2 * p0 : 2 * p1]
+        s = demand @ self.normal[start : start + (p1 - p0) * r].reshape(r, -1)
+        return np.stack([s, -s], axis=1).ravel() * self.inverse[2 * p0 : 2 * p1].reshape(2, -1).T.ravel()
 
     def level_operations(self, level: int) -> np.ndarray:
         """[multiplications, additions, comparisons, divisions] of one level, as the C code counts them."""
         r, n, p0, p1 = (self._field(level, name) for name in ("r", "n", "p0", "p1"))
         planes = p1 - p0
-        # per plane a dot product of r entries and its two scores; the argmax: per plane the side and the
-        # larger score, then a tree of maxima and the search for the first facet scoring t (or, beyond
-        # UNROLL_PLANES, two comparisons per plane in a loop); the facet's n out-of-plane thrusts; the
-        # (r - 1) x r solve of x and its shift t S c_f
-        comparisons = 2 * planes + (2 * (planes - 1) if planes <= UNROLL_PLANES else 0)
+        # per plane a dot product of r entries, its two scores and the larger of them; the argmax: a tree
+        # of planes - 1 comparisons (or, beyond UNROLL_PLANES, a loop of as many) and the side of the
+        # winner; the facet's n out-of-plane thrusts; the (r - 1) x r solve of x and its shift t S c_f
+        # (the ending solve, or the coordinates of the level below, which its block computes)
+        comparisons = planes + (planes - 1) + 1
         multiplications = planes * (r + 2) + n + (r - 1) * (r + 1)
         additions = planes * (r - 1) + (r - 1) * r
         return np.array([multiplications, additions, comparisons, 0])
@@ -152,12 +157,13 @@ class FlatMap:
     def operations(self) -> dict[str, int]:
         """Worst-case arithmetic of one call: multiplications, additions, comparisons and divisions.
 
-        Besides the levels (:meth:`level_operations`): 3k + 1 comparisons and k divisions to check and
-        scale the demand, and the final peak t*, its test, 1 / t*, the m scalings and 2m clip comparisons.
+        Besides the levels (:meth:`level_operations`): 2k comparisons (k finite, k - 1 for the peak,
+        peak == 0) and k divisions to check and scale the demand, and the final peak t*, 1 / t*, the lesser
+        of it and the peak, the m scalings and 2m clip comparisons.
         """
         k, m = self.dofs, self.thrusters
         levels = self.worst_path()[0]
-        total = levels + np.array([1 + m, 0, 3 * k + 1 + 1 + 2 * m, k + 1])
+        total = levels + np.array([1 + m, 0, 2 * k + 1 + 2 * m, k + 1])
         return dict(
             zip(("multiplications", "additions", "comparisons", "divisions"), map(int, total), strict=True)
         )
@@ -263,6 +269,8 @@ def flatten(
         for name, block in blocks.items():
             if name not in ("child", "column"):
                 block = np.concatenate([block, np.zeros((extra, *block.shape[1:]))])
+            if name in ("normal", "inverse"):  # by coordinate (side), each a row over the level's planes
+                block = block.T
             parts[name].append(block.ravel())
             sizes[name] += block.size
     flat = {name: np.concatenate(blocks) if blocks else np.zeros(0) for name, blocks in parts.items()}
@@ -328,96 +336,151 @@ def _sum(terms: list[str]) -> str:
 UNROLL_PLANES = 64
 
 
-def _argmax(real: str, planes: int, r: int) -> list[str]:
-    """C lines that set t (the largest facet score) and f (its facet, the first where equal)."""
-    dot = _sum([f"normal[{i}] * x[{i}]" for i in range(r)])
+def _argmax(real: str, planes: int, dot: str) -> list[str]:
+    """C lines that set t (the largest facet score) and f (its facet, the first where equal); ``dot`` is
+    the C expression of plane p's dot product h . x.
+
+    A loop over the planes writes each plane's dot product s[p] and its larger score v[p] (the tables
+    are rows over the planes, so the loop is one a compiler vectorises); the first largest score is then
+    found by :func:`_first_largest`, or by a loop beyond ``UNROLL_PLANES`` planes."""
+    lines = [
+        f"{real} s[{planes}], v[{planes}];",
+        f"for (p = 0; p < {planes}; ++p) {{",
+        f"    const {real} dot = {dot};",
+        f"    const {real} plus = dot * inverse[p], minus = -dot * inverse[{planes} + p];",
+        "    s[p] = dot;",
+        "    v[p] = minus > plus ? minus : plus;",
+        "}",
+    ]
     if planes > UNROLL_PLANES:
-        return [
-            f"t = -{real.upper()}_LARGEST;",
-            "f = 0;",
-            f"for (p = 0; p < {planes}; ++p, normal += {r}) {{",
-            f"    const {real} s = {dot};",
-            f"    const {real} plus = s * inverse[2 * p], minus = -s * inverse[2 * p + 1];",
-            "    if (plus > t) { t = plus; f = 2 * p; }",
-            "    if (minus > t) { t = minus; f = 2 * p + 1; }",
-            "}",
-        ]
-    lines = []
-    for p in range(planes):
-        s = _sum([f"normal[{p * r + i}] * x[{i}]" for i in range(r)])
         lines += [
-            f"const {real} s{p} = {s};",
-            f"const {real} plus{p} = s{p} * inverse[{2 * p}], minus{p} = -s{p} * inverse[{2 * p + 1}];",
-            f"const int f{p} = {2 * p} + (s{p} < 0);",  # the side that scores max(plus, minus) >= 0
-            f"const {real} v{p} = minus{p} > plus{p} ? minus{p} : plus{p};",
+            "best = 0;",
+            f"for (p = 1; p < {planes}; ++p) best = v[p] > v[best] ? p : best;",
+            "t = v[best];",
         ]
-    names = [f"v{p}" for p in range(planes)]
-    while len(names) > 1:  # t: a tree of maxima over neighbours
-        merged = [f"{a}_{b[1:]}" for a, b in zip(names[0::2], names[1::2], strict=False)]
-        lines += [
-            f"const {real} {v} = {b} > {a} ? {b} : {a};"
-            for v, a, b in zip(merged, names[0::2], names[1::2], strict=False)
-        ]
+    else:
+        lines += _first_largest(real, [str(p) for p in range(planes)])
+    return [*lines, "f = 2 * best + (s[best] < 0); /* the side that scores t */"]
+
+
+def _first_largest(real: str, names: list[str]) -> list[str]:
+    """C lines setting ``best`` to the first plane of the largest score v[p] (numpy.argmax's) and t to
+    that score, by a tree of selects over neighbours, each taking the right one only where it is
+    strictly larger, so that every subtree keeps its first largest.
+
+    The tree compares the scores' bit patterns as integers: a score is max(plus, minus) >= 0 (or -0, on
+    a plane that is no facet, which never wins), and non-negative IEEE 754 numbers order as their bits
+    do, so the order is the same; compilers emit a pair of integer selects on one comparison as
+    conditional moves (of floating selects they make branches, which random demands mispredict)."""
+    bits = "int64_t" if real == "double" else "int32_t"
+    score = {name: f"bits[{name}]" for name in names}
+    plane = {name: name for name in names}
+    lines = [f"{bits} bits[{len(names)}];", "memcpy(bits, v, sizeof bits);"]
+    while len(names) > 1:
+        merged = [f"{a}_{b}" for a, b in zip(names[0::2], names[1::2], strict=False)]
+        for v, a, b in zip(merged, names[0::2], names[1::2], strict=False):
+            if len(names) > 2:  # the root's score is not needed: t is read back at its plane
+                lines.append(f"const {bits} b{v} = {score[b]} > {score[a]} ? {score[b]} : {score[a]};")
+            lines.append(f"const int p{v} = {score[b]} > {score[a]} ? {plane[b]} : {plane[a]};")
+            score[v], plane[v] = f"b{v}", f"p{v}"
         names = merged + ([names[-1]] if len(names) % 2 else [])
-    lines += [f"t = {names[0]};", f"f = f{planes - 1};"]
-    # f: the first facet scoring t, by integer masks from the last plane to the first (no branches)
-    lines += [f"f ^= (f ^ f{p}) & -(v{p} == t);" for p in range(planes - 2, -1, -1)]
-    return lines
+    return [*lines, f"best = {plane[names[0]]};", "t = v[best];"]
 
 
-def _dimension_block(rows: np.ndarray, first: int, below: int, real: str, top: bool) -> str:
+def _dimension_block(rows: np.ndarray, first: int, below: int | None, real: str) -> str:
     """The C of the levels of one dimension (module docstring, steps 2-4): ``rows`` their level rows
     (uniform strides), ``first`` the number of the first of them, ``below`` that of the first level of
-    the dimension below (the number a child link is counted from).
+    the dimension below (the number a child link is counted from; None for the lowest dimension, whose
+    planes all end the walk).
 
     A level of dimension r descends to one of dimension r - 1, so the walk is these blocks for r = k,
     k - 1, ... in sequence (the loop over the levels of a path, unrolled by dimension), each leaving the
     ``do {} while (0)`` around them by ``break`` where its plane ends the walk. ``level`` is the index of
-    the level among those of its dimension."""
+    the level among those of its dimension. Below the top a block first computes its coordinates
+    x = S (up - above c_f) from the level above's coordinates ``up``, t ``above`` and the solve and shift
+    of its plane and facet there."""
     r, n, p0, p1, c0, normal, out, shift, solve = (int(v) for v in rows[0])
-    planes = p1 - p0
+    planes, top = p1 - p0, first == 0
     strides = np.array([0, 0, planes, planes, n, planes * r, 2 * planes * n, 2 * planes * (r - 1)])
     strides = np.r_[strides, planes * (r - 1) * r]
     assert np.array_equal(rows, rows[0] + np.arange(len(rows))[:, None] * strides), "uniform levels"
     pad = " " * 12
-    scoring = "\n".join(pad + line for line in _argmax(real, planes, r))
+    dot = _sum([f"normal[{i * planes} + p] * x[{i}]" for i in range(r)])
+    scoring = "\n".join(pad + line for line in _argmax(real, planes, dot))
+    own = ""
+    if not top:
+        rows_up = [_sum([f"solve[{q * (r + 1) + i}] * up[{i}]" for i in range(r + 1)]) for q in range(r)]
+        own = "".join(f"\n{pad}x[{q}] = {row} - above * shift[{q}];" for q, row in enumerate(rows_up))
+        own = f"\n{pad}/* this level's coordinates: Q^T (up - above c_f) */{own}"
     writes = " ".join(f"value[column[{i}]] = t * out[{i}];" for i in range(n))
     sums = [_sum([f"solve[{q * r + i}] * x[{i}]" for i in range(r)]) for q in range(r - 1)]
     ending = "\n".join(f"{pad}    value[inside[{q}]] = {row} - t * shift[{q}];" for q, row in enumerate(sums))
-    descent = "\n".join(f"{pad}    const {real} y{q} = {row} - t * shift[{q}];" for q, row in enumerate(sums))
-    descent += "".join(f"\n{pad}    x[{q}] = y{q};" for q in range(r - 1))
-    tail = (
-        ""
-        if r == 1
-        else f"""
-{pad}shift = SHIFT + {shift} + {2 * planes * (r - 1)} * level + f * {r - 1}; /* S c_f: what they deliver */
-{pad}p = f / 2;
-{pad}solve = SOLVE + {solve} + {planes * (r - 1) * r} * level + p * {(r - 1) * r};
-{pad}link = CHILD[{p0} + {planes} * level + p];
+    if r == 1:
+        tail = ""
+    elif below is None:
+        tail = f"""
+{pad}{{ /* every plane here has r - 1 thrusters: diag(1/w) B_P^+ (x - t c_f) */
+{pad}    const int *inside = INSIDE + (-link - 1);
+{ending}
+{pad}}}"""
+    else:
+        descent = "".join(f"\n{pad}up[{i}] = x[{i}];" for i in range(r))
+        tail = f"""
 {pad}if (link < 0) {{ /* the plane's r - 1 thrusters: diag(1/w) B_P^+ (x - t c_f); the walk ends */
 {pad}    const int *inside = INSIDE + (-link - 1);
 {ending}
 {pad}    break;
 {pad}}}
-{pad}{{ /* the in-plane sub-problem in its level's coordinates: Q^T (x - t c_f) */
-{descent}
-{pad}}}
+{pad}/* the in-plane sub-problem, from these coordinates (its block below) */{descent}
+{pad}above = t;
 {pad}level = link - {below};"""
-    )
-    declarations = f"\n{pad}const {real} *shift, *solve;\n{pad}int p, link;" if r > 1 else ""
+    if r > 1:
+        tail = f"""
+{pad}shift = SHIFT + {shift} + {2 * planes * (r - 1)} * level + f * {r - 1}; /* S c_f: what they deliver */
+{pad}solve = SOLVE + {solve} + {planes * (r - 1) * r} * level + (f / 2) * {(r - 1) * r};
+{pad}link = CHILD[{p0} + {planes} * level + f / 2];{tail}"""
+    declarations = f"\n{pad}int link;" if r > 1 else ""
     return f"""        {{ /* the levels of dimension {r} (numbers {first}..): {planes} planes, {n} columns */
             const int *column = COLUMN + {c0} + {n} * level;
             const {real} *normal = NORMAL + {normal} + {planes * r} * level;
             const {real} *inverse = INVERSE + {2 * p0} + {2 * planes} * level;
             const {real} *out = OUT + {out} + {2 * planes * n} * level;{declarations}
             {real} t;
-            int f;
+            int p, best, f;{own}
             {{ /* the facet scores +-(h . x) / d(+-h): t the largest, f its facet */
 {scoring}
             }}{f"{chr(10)}{pad}top = t;" if top else ""}
             out += f * {n}; /* out-of-plane thrusters at t times their bound */
             {writes}{tail}
         }}"""
+
+
+def _check(real: str, k: int) -> str:
+    """C lines setting ``peak`` to the demand's largest magnitude and ``finite`` to whether every entry is
+    finite, written out without branches (fabs, max and integer ands)."""
+    fabs, largest = ("fabs" if real == "double" else "fabsf"), f"{real.upper()}_LARGEST"
+    lines = [f"    const {real} size{i} = {fabs}(demand[{i}]);" for i in range(k)]
+    lines += ["    peak = size0;"] + [f"    peak = size{i} > peak ? size{i} : peak;" for i in range(1, k)]
+    finite = " & ".join(f"(size{i} <= {largest})" for i in range(k))  # 0 for NaN or infinity
+    return "\n".join(["    {", *lines, f"    finite = {finite};", "    }"])
+
+
+def _normalised(real: str, k: int) -> str:
+    """C lines setting x to the demand divided by its peak (the map is positively homogeneous)."""
+    return "\n".join(f"    x[{i}] = demand[{i}] / peak;" for i in range(k))
+
+
+def _clipped(real: str, m: int) -> str:
+    """C lines writing the thrust: each value times the factor, clipped to [LOWER, UPPER] with min and max
+    (no branches)."""
+    lines = []
+    for i in range(m):
+        lines += [
+            f"    {{ const {real} scaled = value[{i}] * factor;",
+            f"      const {real} low = scaled > UPPER[{i}] ? UPPER[{i}] : scaled;",
+            f"      thrust[{i}] = low < LOWER[{i}] ? LOWER[{i}] : low; }}",
+        ]
+    return "\n".join(lines)
 
 
 def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict[str, str]:
@@ -469,15 +532,19 @@ def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict
         int(r): int(np.flatnonzero(dims == r)[0]) for r in np.unique(dims)
     }  # levels stored by dimension
     blocks = "\n".join(
-        _dimension_block(flat.level[dims == r], starts[r], starts.get(r - 1, 0), real, r == k)
+        _dimension_block(flat.level[dims == r], starts[r], starts.get(r - 1), real)
         for r in sorted(starts, reverse=True)
     )
+    nested = len(starts) > 1
+    walk = f"\n    {real} up[{k}], above = 0; /* the level above's coordinates and t */" if nested else ""
     source = f"""/* {prefix}: generated by auv-alloc export; see {prefix}.h. C99.
  * The walk of allocators.kernel.evaluate, one block per level dimension; the levels of a dimension have
  * the same numbers of planes and columns, so their tables are found from the level's index among them.
  * Facet f of a level is 2 p + side (side 1: -h). */
 #include <float.h>
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 #include "{prefix}.h"
 
 #define {real.upper()}_LARGEST {largest}
@@ -486,29 +553,30 @@ def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict
 
 {real} {prefix}_thrust(const {real} demand[{k}], {real} thrust[{m}])
 {{
-    {real} x[{k}], value[{m + 1}], peak = 0, top = 0, optimum, factor; /* value[{m}]: padding columns */
-    int level = 0, i, bad = 0;
-    for (i = 0; i < {m}; ++i) thrust[i] = 0;
-    for (i = 0; i <= {m}; ++i) value[i] = 0;
-    for (i = 0; i < {k}; ++i) {{
-        const {real} size = demand[i] < 0 ? -demand[i] : demand[i];
-        bad |= !(size <= {real.upper()}_LARGEST); /* NaN or infinity */
-        peak = size > peak ? size : peak;
+    {real} x[{k}], value[{m + 1}], peak, top = 0, optimum, factor; /* value[{m}]: padding columns */
+    const {real} *solve, *shift;
+    int level = 0, i, finite;{walk}
+{_check(real, k)}
+    if (!finite) {{ /* NaN or infinity */
+        for (i = 0; i < {m}; ++i) thrust[i] = 0;
+        return -1;
     }}
-    if (bad) return -1;
-    if (peak == 0) return 0;
-    for (i = 0; i < {k}; ++i) x[i] = demand[i] / peak; /* the map is positively homogeneous */
+    if (peak == 0) {{
+        for (i = 0; i < {m}; ++i) thrust[i] = 0;
+        return 0;
+    }}
+    for (i = 0; i <= {m}; ++i) value[i] = 0;
+{_normalised(real, k)}
     do {{
 {blocks}
     }} while (0);
     optimum = peak * top;
-    factor = optimum <= 1 ? peak : 1 / top; /* beyond the attainable set: Durham's scaling */
-    for (i = 0; i < {m}; ++i) {{
-        {real} scaled = value[i] * factor;
-        if (scaled > UPPER[i]) scaled = UPPER[i];
-        if (scaled < LOWER[i]) scaled = LOWER[i];
-        thrust[i] = scaled;
+    {{
+        /* peak where t* <= 1, else 1 / t*, the lesser (Durham's scaling beyond the attainable set) */
+        const {real} beyond = 1 / top;
+        factor = beyond < peak ? beyond : peak;
     }}
+{_clipped(real, m)}
     return optimum;
 }}
 """

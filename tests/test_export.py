@@ -69,15 +69,16 @@ def test_compiled_map_of_given_weights_and_a_dead_thruster_gives_the_python_maps
 
 
 @needs_gcc
-def test_compiled_map_with_its_scoring_in_loops_gives_the_python_maps_thrust(tmp_path, monkeypatch):
-    # levels with more than UNROLL_PLANES planes (none of the layouts here) score their planes in a loop
+def test_compiled_map_with_its_argmax_in_loops_gives_the_python_maps_thrust(tmp_path, monkeypatch):
+    # levels with more than UNROLL_PLANES planes (none of the layouts here) find their largest score in
+    # a loop instead of a tree of selects
     monkeypatch.setattr(export, "UNROLL_PLANES", 4)
     spec = firmware.layout("bluerov2-heavy")
     gauge = firmware.allocators.attainable(spec.effectiveness, bounds=spec.bounds)
     demands = firmware.draw_demands(gauge, ROWS, seed=13)
     expected = spec.create("linf").prepare().solve_many(demands).thrust
     flat = export.flatten(spec.effectiveness, spec.bounds)
-    assert "for (p = 0; p < 12; ++p" in export.c_files(flat, "map", "double")["map.c"]
+    assert "for (p = 1; p < 12; ++p) best" in export.c_files(flat, "map", "double")["map.c"]
     _compare(flat, demands, expected, tmp_path)
 
 
@@ -88,10 +89,10 @@ def test_flat_tables_count_what_a_call_evaluates():
     # multiplications: 6 dots of 3 (18) + 12 scores + 4 out-of-plane thrusts + a 2 x 3 solve (6) + its
     #   2 shifts + peak t* + 4 scalings = 47;
     # additions: 6 x 2 in the dots + 2 x 2 in the solve + 2 shift subtractions = 18;
-    # comparisons: 3 x 3 on the demand (size, finite, peak) + peak == 0, 6 signs + 6 larger scores +
-    #   5 in the tree of maxima + 5 in the search for the first, the test of t* against 1, 8 clips = 41;
+    # comparisons: 3 finite + 2 for the peak + peak == 0 on the demand, 6 larger scores + 5 in the tree
+    #   of the first largest + the winner's side, the lesser of 1 / t* and the peak, 8 clips = 27;
     # divisions: 3 (x = tau / peak) + 1 / t* = 4.
-    assert flat.operations() == {"multiplications": 47, "additions": 18, "comparisons": 41, "divisions": 4}
+    assert flat.operations() == {"multiplications": 47, "additions": 18, "comparisons": 27, "divisions": 4}
     _, levels, planes = flat.worst_path()
     assert (levels, planes) == (1, 6)
     # reals: 6 x 3 normals, 12 inverse offsets, 12 x 4 out-of-plane thrusts, 12 x 2 shifts, 6 x 2 x 3 solves,
