@@ -336,31 +336,58 @@ def _sum(terms: list[str]) -> str:
 UNROLL_PLANES = 64
 
 
-def _argmax(real: str, planes: int, dot: str) -> list[str]:
-    """C lines that set t (the largest facet score) and f (its facet, the first where equal); ``dot`` is
-    the C expression of plane p's dot product h . x.
+def _argmax(real: str, planes: int, scores: list[str]) -> list[str]:
+    """C lines that set t (the largest facet score) and f (its facet, the first where equal) from
+    ``scores``, lines that write each plane's dot product s[p] and its larger score v[p]
+    (:func:`_scores_in_loop`, :func:`_scores_written_out`); the first largest score is found by
+    :func:`_first_largest`, or by a loop beyond ``UNROLL_PLANES`` planes."""
+    lines = [f"{real} s[{planes}], v[{planes}];", *scores]
+    if planes > UNROLL_PLANES:
+        lines += [
+            "best = 0;",
+            f"for (int p = 1; p < {planes}; ++p) best = v[p] > v[best] ? p : best;",
+            "t = v[best];",
+        ]
+    else:
+        lines += _first_largest(real, [str(p) for p in range(planes)])
+    return [*lines, "f = 2 * best + (s[best] < 0); /* the side that scores t */"]
 
-    A loop over the planes writes each plane's dot product s[p] and its larger score v[p] (the tables
-    are rows over the planes, so the loop is one a compiler vectorises); the first largest score is then
-    found by :func:`_first_largest`, or by a loop beyond ``UNROLL_PLANES`` planes."""
-    lines = [
-        f"{real} s[{planes}], v[{planes}];",
-        f"for (p = 0; p < {planes}; ++p) {{",
+
+def _scores_in_loop(real: str, planes: int, r: int) -> list[str]:
+    """C lines scoring a level's planes from its tables ``normal`` and ``inverse``: a loop over the
+    planes (the tables are rows over them, so it is one a compiler vectorises)."""
+    dot = _sum([f"normal[{i * planes} + p] * x[{i}]" for i in range(r)])
+    return [
+        f"for (int p = 0; p < {planes}; ++p) {{",
         f"    const {real} dot = {dot};",
         f"    const {real} plus = dot * inverse[p], minus = -dot * inverse[{planes} + p];",
         "    s[p] = dot;",
         "    v[p] = minus > plus ? minus : plus;",
         "}",
     ]
-    if planes > UNROLL_PLANES:
+
+
+#: Entries of the top level's unit normals at most this large in magnitude are rounding residue of a
+#: zero (the Heavy's normals have 37 of about 1e-17 where the layout's symmetry puts a 0): the written
+#: out scoring leaves them out, which moves a score by at most this times |x|_1 <= k (x = tau / peak).
+ZERO = 1e-15
+
+
+def _scores_written_out(
+    real: str, normal: np.ndarray, inverse: np.ndarray, precision: Precision
+) -> list[str]:
+    """C lines scoring the top level's planes with its normals (planes, k) and inverse offsets
+    (planes, 2) as constants in the code, one statement per plane with its nonzero terms only (the
+    level every call scores, so its tables need no loads; ``ZERO``)."""
+    lines = []
+    for p, (h, (plus, minus)) in enumerate(zip(normal, inverse, strict=True)):
+        terms = [f"{_number(c, precision)} * x[{i}]" for i, c in enumerate(h) if abs(c) > ZERO]
         lines += [
-            "best = 0;",
-            f"for (p = 1; p < {planes}; ++p) best = v[p] > v[best] ? p : best;",
-            "t = v[best];",
+            f"s[{p}] = {_sum(terms)};",
+            f"v[{p}] = s[{p}] * {_number(-minus, precision)} > s[{p}] * {_number(plus, precision)}"
+            f" ? s[{p}] * {_number(-minus, precision)} : s[{p}] * {_number(plus, precision)};",
         ]
-    else:
-        lines += _first_largest(real, [str(p) for p in range(planes)])
-    return [*lines, "f = 2 * best + (s[best] < 0); /* the side that scores t */"]
+    return lines
 
 
 def _first_largest(real: str, names: list[str]) -> list[str]:
@@ -387,11 +414,18 @@ def _first_largest(real: str, names: list[str]) -> list[str]:
     return [*lines, f"best = {plane[names[0]]};", "t = v[best];"]
 
 
-def _dimension_block(rows: np.ndarray, first: int, below: int | None, real: str) -> str:
+def _dimension_block(
+    rows: np.ndarray,
+    first: int,
+    below: int | None,
+    precision: Precision,
+    constants: tuple[np.ndarray, np.ndarray] | None = None,
+) -> str:
     """The C of the levels of one dimension (module docstring, steps 2-4): ``rows`` their level rows
     (uniform strides), ``first`` the number of the first of them, ``below`` that of the first level of
     the dimension below (the number a child link is counted from; None for the lowest dimension, whose
-    planes all end the walk).
+    planes all end the walk); ``constants`` the top level's normals and inverse offsets, scored as
+    constants in the code (:func:`_scores_written_out`).
 
     A level of dimension r descends to one of dimension r - 1, so the walk is these blocks for r = k,
     k - 1, ... in sequence (the loop over the levels of a path, unrolled by dimension), each leaving the
@@ -400,13 +434,16 @@ def _dimension_block(rows: np.ndarray, first: int, below: int | None, real: str)
     x = S (up - above c_f) from the level above's coordinates ``up``, t ``above`` and the solve and shift
     of its plane and facet there."""
     r, n, p0, p1, c0, normal, out, shift, solve = (int(v) for v in rows[0])
-    planes, top = p1 - p0, first == 0
+    planes, top, real = p1 - p0, first == 0, precision
     strides = np.array([0, 0, planes, planes, n, planes * r, 2 * planes * n, 2 * planes * (r - 1)])
     strides = np.r_[strides, planes * (r - 1) * r]
     assert np.array_equal(rows, rows[0] + np.arange(len(rows))[:, None] * strides), "uniform levels"
     pad = " " * 12
-    dot = _sum([f"normal[{i * planes} + p] * x[{i}]" for i in range(r)])
-    scoring = "\n".join(pad + line for line in _argmax(real, planes, dot))
+    if constants is None:
+        scores = _scores_in_loop(real, planes, r)
+    else:
+        scores = _scores_written_out(real, *constants, precision)
+    scoring = "\n".join(pad + line for line in _argmax(real, planes, scores))
     own = ""
     if not top:
         rows_up = [_sum([f"solve[{q * (r + 1) + i}] * up[{i}]" for i in range(r + 1)]) for q in range(r)]
@@ -440,13 +477,17 @@ def _dimension_block(rows: np.ndarray, first: int, below: int | None, real: str)
 {pad}solve = SOLVE + {solve} + {planes * (r - 1) * r} * level + (f / 2) * {(r - 1) * r};
 {pad}link = CHILD[{p0} + {planes} * level + f / 2];{tail}"""
     declarations = f"\n{pad}int link;" if r > 1 else ""
+    tables = (
+        ""
+        if constants is not None
+        else f"\n{pad}const {real} *normal = NORMAL + {normal} + {planes * r} * level;"
+        f"\n{pad}const {real} *inverse = INVERSE + {2 * p0} + {2 * planes} * level;"
+    )
     return f"""        {{ /* the levels of dimension {r} (numbers {first}..): {planes} planes, {n} columns */
-            const int *column = COLUMN + {c0} + {n} * level;
-            const {real} *normal = NORMAL + {normal} + {planes * r} * level;
-            const {real} *inverse = INVERSE + {2 * p0} + {2 * planes} * level;
+            const int *column = COLUMN + {c0} + {n} * level;{tables}
             const {real} *out = OUT + {out} + {2 * planes * n} * level;{declarations}
             {real} t;
-            int p, best, f;{own}
+            int best, f;{own}
             {{ /* the facet scores +-(h . x) / d(+-h): t the largest, f its facet */
 {scoring}
             }}{f"{chr(10)}{pad}top = t;" if top else ""}
@@ -466,8 +507,10 @@ def _check(real: str, k: int) -> str:
 
 
 def _normalised(real: str, k: int) -> str:
-    """C lines setting x to the demand divided by its peak (the map is positively homogeneous)."""
-    return "\n".join(f"    x[{i}] = demand[{i}] / peak;" for i in range(k))
+    """C lines setting x to the demand scaled to a largest entry of 1 (the map is positively
+    homogeneous): one division, then k multiplications by its result."""
+    lines = [f"    const {real} scale = 1 / peak;"] + [f"    x[{i}] = demand[{i}] * scale;" for i in range(k)]
+    return "\n".join(["    {", *lines, "    }"])
 
 
 def _clipped(real: str, m: int) -> str:
@@ -531,8 +574,15 @@ def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict
     starts = {
         int(r): int(np.flatnonzero(dims == r)[0]) for r in np.unique(dims)
     }  # levels stored by dimension
+    planes = flat.level[0, 3] - flat.level[0, 2]
+    constants = (
+        flat.normal[: k * planes].reshape(k, planes).T,
+        flat.inverse[: 2 * planes].reshape(2, planes).T,
+    )
     blocks = "\n".join(
-        _dimension_block(flat.level[dims == r], starts[r], starts.get(r - 1), real)
+        _dimension_block(
+            flat.level[dims == r], starts[r], starts.get(r - 1), precision, constants if r == k else None
+        )
         for r in sorted(starts, reverse=True)
     )
     nested = len(starts) > 1

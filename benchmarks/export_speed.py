@@ -2,13 +2,17 @@
 
 The C files are made the way a user makes them, by ``auv-alloc export --vehicle bluerov2-heavy --allocator
 linf --format c`` (run as a subprocess: the benchmarks sit below the application and do not import it),
-compiled with the system's C compiler (``gcc -std=c99 -O2``, and again with ``-march=native``), and
-timed by their own harness (``time IN REPEATS``: mean nanoseconds per call over every demand, ``REPEATS``
+compiled with the system's C compiler (``gcc -std=c99 -O2``, portable: the speed-up is stated for it;
+and again with ``-march=native``, this machine's own instruction set, reported beside it), and timed by
+their own harness (``time IN REPEATS``: mean nanoseconds per call over every demand, ``REPEATS``
 passes). ``plan.thrust`` is timed on the same demands from Python, one call at a time, as a control loop
-calls it. Both are CPU times (the process's CPU clock; ``time.process_time`` in Python), so the time a
-process spends preempted on a shared machine counts for neither. The harness also maps the demands once
-(``eval``) and the largest difference from ``plan.thrust`` is reported, so the speed is that of the same
-answers.
+calls it: the baseline is the ``plan.thrust`` a user gets with ``[all]`` installed (the numba kernel,
+:data:`allocators.kernel_map.COMPILED`), and the numpy path's (numba absent) is reported beside it. All
+are CPU times (the process's CPU clock; ``time.process_time`` in Python), so the time a process spends
+preempted on a shared machine counts for none, and each is the best of ``ROUNDS`` rounds that take
+their turns (a Python pass, then each build's run), so a burst of load on the shared machine falls on
+all of them alike. The harness also maps the demands once (``eval``) and the largest difference from
+``plan.thrust`` is reported, so the speed is that of the same answers.
 
 Demands: 20000 on uniform random directions at 0.2-3x the attainable boundary (seed 0).
 
@@ -28,12 +32,14 @@ import numpy as np
 import pandas as pd
 
 import allocators
+from allocators import kernel_map
 from plant import vehicles
 
 VEHICLE = "bluerov2-heavy"
 VARIANTS = (("f64", "C double"), ("f32", "C float"))
 COUNT = 20_000
 SEED = 0
+ROUNDS = 3
 
 
 def heavy_demands(count: int = COUNT, seed: int = SEED) -> tuple[np.ndarray, allocators.Plan]:
@@ -48,16 +54,23 @@ def heavy_demands(count: int = COUNT, seed: int = SEED) -> tuple[np.ndarray, all
     return demands, plan
 
 
-def python_ns_per_call(plan: allocators.Plan, demands: np.ndarray, repeat: int = 3) -> float:
-    """The best of ``repeat`` passes of ``plan.thrust`` over every demand, in CPU ns per call."""
-    best = np.inf
+def numpy_plan() -> allocators.Plan:
+    """The Heavy's linf plan on the numpy path, as without numba (the plan keeps the path it was made on)."""
+    vehicle = vehicles.get(VEHICLE)
+    compiled, kernel_map.COMPILED = kernel_map.COMPILED, False
+    try:
+        return allocators.create("linf", vehicle.effectiveness, bounds=vehicle.bounds).prepare()
+    finally:
+        kernel_map.COMPILED = compiled
+
+
+def python_ns_per_call(plan: allocators.Plan, demands: np.ndarray) -> float:
+    """One pass of ``plan.thrust`` over every demand, in CPU ns per call."""
     rows = list(demands)
-    for _ in range(repeat):
-        start = time.process_time()
-        for demand in rows:
-            plan.thrust(demand)
-        best = min(best, (time.process_time() - start) / len(rows))
-    return float(best * 1e9)
+    start = time.process_time()
+    for demand in rows:
+        plan.thrust(demand)
+    return float((time.process_time() - start) / len(rows) * 1e9)
 
 
 def exported_files(folder: Path) -> None:
@@ -87,37 +100,46 @@ def _compiler() -> str:
     return compiler
 
 
-def export_speed(count: int = COUNT, repeats: int = 20) -> pd.DataFrame:
-    """One row per implementation: ns per call, the speed-up over ``plan.thrust`` and the largest
-    |thrust - plan.thrust| over the demands."""
+def export_speed(count: int = COUNT, repeats: int = 20, rounds: int = ROUNDS) -> pd.DataFrame:
+    """One row per implementation: ns per call (best of ``rounds``), the speed-up over ``plan.thrust``
+    (the default path: numba where installed) and the largest |thrust - plan.thrust| over the demands."""
     demands, plan = heavy_demands(count)
     expected = np.array([plan.thrust(demand) for demand in demands])
-    python = python_ns_per_call(plan, demands)
-    rows: list[dict[str, object]] = [
-        {"implementation": "plan.thrust (Python)", "ns_per_call": python, "max_difference": 0.0}
-    ]
+    plans = {"plan.thrust (Python)": plan}
+    if kernel_map.COMPILED:
+        plans = {"plan.thrust (Python, numba kernel)": plan, "plan.thrust (Python, numpy)": numpy_plan()}
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
         exported_files(folder)
-        (folder / "demands.bin").write_bytes(np.ascontiguousarray(demands).tobytes())
-        builds = [(s, f"{label}{name}", f) for name, f in FLAGS.items() for s, label in VARIANTS]
-        for suffix, label, flags in builds:
-            program = compiled(folder, suffix, flags)
-            timing = [str(program), "time", str(folder / "demands.bin"), str(repeats)]
-            ns = float(subprocess.run(timing, check=True, capture_output=True, text=True).stdout)
-            subprocess.run(
-                [str(program), "eval", str(folder / "demands.bin"), str(folder / "out.bin")], check=True
-            )
+        data = folder / "demands.bin"
+        data.write_bytes(np.ascontiguousarray(demands).tobytes())
+        builds = {
+            f"{label}{name}": compiled(folder, s, f) for name, f in FLAGS.items() for s, label in VARIANTS
+        }
+        difference = {label: 0.0 for label in plans}
+        for label, other in plans.items():
+            thrust = np.array([other.thrust(demand) for demand in demands])
+            difference[label] = float(np.abs(thrust - expected).max())
+        for label, program in builds.items():
+            subprocess.run([str(program), "eval", str(data), str(folder / "out.bin")], check=True)
             thrust = np.fromfile(folder / "out.bin").reshape(expected.shape)
-            rows.append(
-                {
-                    "implementation": label,
-                    "ns_per_call": ns,
-                    "max_difference": float(np.abs(thrust - expected).max()),
-                }
-            )
-    table = pd.DataFrame(rows).set_index("implementation")
-    table["speedup"] = python / table["ns_per_call"]
+            difference[label] = float(np.abs(thrust - expected).max())
+        times: dict[str, list[float]] = {label: [] for label in [*plans, *builds]}
+        for _ in range(rounds):
+            for label, other in plans.items():
+                times[label].append(python_ns_per_call(other, demands))
+            for label, program in builds.items():
+                timing = [str(program), "time", str(data), str(repeats)]
+                times[label].append(
+                    float(subprocess.run(timing, check=True, capture_output=True, text=True).stdout)
+                )
+    table = pd.DataFrame(
+        [
+            {"implementation": label, "ns_per_call": min(ns), "max_difference": difference[label]}
+            for label, ns in times.items()
+        ]
+    ).set_index("implementation")
+    table["speedup"] = table["ns_per_call"].iloc[0] / table["ns_per_call"]
     return table
 
 
@@ -129,6 +151,8 @@ def main() -> pd.DataFrame:
     table = export_speed()
     print(
         f"{VEHICLE}, {COUNT} demands at 0.2-3x the attainable boundary (seed {SEED}); {version}, -std=c99 -O2"
+        f" (portable; -march=native: this machine's instruction set); CPU time, best of {ROUNDS} rounds;"
+        " speedup over the first row"
     )
     print(table.to_string(float_format=lambda value: f"{value:.3g}"))
     return table

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from allocators import kernel_map
 from auv_alloc import export, firmware
 from auv_alloc.cli import main
 from plant import vehicles
@@ -78,7 +79,7 @@ def test_compiled_map_with_its_argmax_in_loops_gives_the_python_maps_thrust(tmp_
     demands = firmware.draw_demands(gauge, ROWS, seed=13)
     expected = spec.create("linf").prepare().solve_many(demands).thrust
     flat = export.flatten(spec.effectiveness, spec.bounds)
-    assert "for (p = 1; p < 12; ++p) best" in export.c_files(flat, "map", "double")["map.c"]
+    assert "for (int p = 1; p < 12; ++p) best" in export.c_files(flat, "map", "double")["map.c"]
     _compare(flat, demands, expected, tmp_path)
 
 
@@ -181,9 +182,13 @@ def test_cli_compare_firmware_prints_the_draw_and_writes_the_figure(tmp_path, ca
 def test_export_speed_benchmark_times_the_same_answers():
     from benchmarks.export_speed import export_speed
 
-    table = export_speed(count=300, repeats=1)
+    table = export_speed(count=300, repeats=1, rounds=1)
     builds = ["C double", "C float", "C double, -march=native", "C float, -march=native"]
-    assert list(table.index) == ["plan.thrust (Python)", *builds]
-    for build in builds:
-        assert table.loc[build, "max_difference"] <= TOLERANCE["float" if "float" in build else "double"]
+    pythons = ["plan.thrust (Python, numba kernel)", "plan.thrust (Python, numpy)"]
+    if not kernel_map.COMPILED:
+        pythons = ["plan.thrust (Python)"]
+    assert list(table.index) == [*pythons, *builds]  # the baseline first: what a user with [all] gets
+    for row in pythons + builds:
+        assert table.loc[row, "max_difference"] <= TOLERANCE["float" if "float" in row else "double"]
     assert np.all(table["ns_per_call"] > 0.0)
+    assert table["speedup"].iloc[0] == 1.0
