@@ -450,7 +450,9 @@ def _dimension_block(
         rows_up = [_sum([f"solve[{q * (r + 1) + i}] * up[{i}]" for i in range(r + 1)]) for q in range(r)]
         own = "".join(f"\n{pad}x[{q}] = {row} - above * shift[{q}];" for q, row in enumerate(rows_up))
         own = f"\n{pad}/* this level's coordinates: Q^T (up - above c_f) */{own}"
-    writes = " ".join(f"value[column[{i}]] = t * out[{i}];" for i in range(n))
+    # the top level has every thruster as its columns, in order: it writes each value (none is left
+    # unwritten on any path, so value needs no zeroing), at constant places
+    writes = " ".join(f"value[{i if top else f'column[{i}]'}] = t * out[{i}];" for i in range(n))
     sums = [_sum([f"solve[{q * r + i}] * x[{i}]" for i in range(r)]) for q in range(r - 1)]
     ending = "\n".join(f"{pad}    value[inside[{q}]] = {row} - t * shift[{q}];" for q, row in enumerate(sums))
     if r == 1:
@@ -480,12 +482,13 @@ def _dimension_block(
     declarations = f"\n{pad}int link;" if r > 1 else ""
     tables = (
         ""
-        if constants is not None
-        else f"\n{pad}const {real} *normal = NORMAL + {normal} + {planes * r} * level;"
+        if top
+        else f"\n{pad}const int *column = COLUMN + {c0} + {n} * level;"
+        f"\n{pad}const {real} *normal = NORMAL + {normal} + {planes * r} * level;"
         f"\n{pad}const {real} *inverse = INVERSE + {2 * p0} + {2 * planes} * level;"
     )
     return f"""        {{ /* the levels of dimension {r} (numbers {first}..): {planes} planes, {n} columns */
-            const int *column = COLUMN + {c0} + {n} * level;{tables}
+            /* level {first} + level */{tables}
             const {real} *out = OUT + {out} + {2 * planes * n} * level;{declarations}
             {real} t;
             int best, f;{own}
@@ -516,15 +519,12 @@ def _normalised(real: str, k: int) -> str:
 
 def _clipped(real: str, m: int) -> str:
     """C lines writing the thrust: each value times the factor, clipped to [LOWER, UPPER] with min and max
-    (no branches)."""
-    lines = []
-    for i in range(m):
-        lines += [
-            f"    {{ const {real} scaled = value[{i}] * factor;",
-            f"      const {real} low = scaled > UPPER[{i}] ? UPPER[{i}] : scaled;",
-            f"      thrust[{i}] = low < LOWER[{i}] ? LOWER[{i}] : low; }}",
-        ]
-    return "\n".join(lines)
+    (no branches; a loop of constant trip count, which compilers vectorise)."""
+    return f"""    for (i = 0; i < {m}; ++i) {{
+        const {real} scaled = value[i] * factor;
+        const {real} low = scaled > UPPER[i] ? UPPER[i] : scaled;
+        thrust[i] = low < LOWER[i] ? LOWER[i] : low;
+    }}"""
 
 
 def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict[str, str]:
@@ -558,12 +558,15 @@ def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict
 #endif
 """
     dims = flat.level[:, 0]
-    nested = len(np.unique(dims)) > 1  # the top level's normals and offsets are constants in the code
+    # the top level's normals and offsets are constants in the code and its columns every thruster in
+    # order, so a single level reads no columns, normals or offsets from tables
+    nested = len(np.unique(dims)) > 1
+    assert np.array_equal(flat.column[: flat.level[0, 1]], np.arange(m)), "the top level has every column"
     tables = "\n".join(
         [
-            _table("int", "COLUMN", flat.column, precision),
             *(
                 [
+                    _table("int", "COLUMN", flat.column, precision),
                     _table(real, "NORMAL", flat.normal, precision),
                     _table(real, "INVERSE", flat.inverse, precision),
                 ]
@@ -622,7 +625,6 @@ def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict
         for (i = 0; i < {m}; ++i) thrust[i] = 0;
         return 0;
     }}
-    for (i = 0; i <= {m}; ++i) value[i] = 0;
 {_normalised(real, k)}
     do {{
 {blocks}
