@@ -177,6 +177,10 @@ class FlatMap:
         return real * (reals + 2 * self.thrusters) + 4 * integers
 
 
+#: The planes of a level are padded to a multiple of this: two doubles fill an SSE2 or NEON register.
+LANES = 2
+
+
 def _plan_map(
     effectiveness: np.ndarray, bounds: tuple[object, object] | None, weights: np.ndarray | None
 ) -> kernel_map.TableMap:
@@ -224,10 +228,11 @@ def flatten(
     # Every level of dimension r gets as many planes and columns as the largest of them (padding planes
     # score 0, so they never win: a real plane scores max(+-s / d) >= 0 and ties go to the first; padding
     # columns write thrust m, a scratch entry), and the levels are stored by dimension, so that the C code
-    # finds a level's tables from its index among those of its dimension and writes its loops out.
+    # finds a level's tables from its index among those of its dimension and writes its loops out; the
+    # planes are padded to a multiple of LANES, so that compilers vectorise the scoring loops whole.
     dims = t.level_dim
     counts, widths = np.diff(t.level_planes, axis=1).ravel(), np.diff(t.level_columns, axis=1).ravel()
-    most = {int(r): int(counts[dims == r].max()) for r in np.unique(dims)}
+    most = {int(r): -(-int(counts[dims == r].max()) // LANES) * LANES for r in np.unique(dims)}
     wide = {int(r): int(widths[dims == r].max()) for r in np.unique(dims)}
     order = sorted(range(t.levels), key=lambda level: (-int(dims[level]), level))
     number = {level: index for index, level in enumerate(order)}
