@@ -61,6 +61,10 @@ Precision = Literal["double", "float"]
 #: Fields of a row of :attr:`FlatMap.level`: r, n, first plane, end plane, first column, then the starts
 #: of the level's normals, facet rows (OUT), shifts and solves in their flat arrays.
 LEVEL_FIELDS = ("r", "n", "p0", "p1", "c0", "normal", "out", "shift", "solve")
+#: Entries of the top level's unit normals at most this large in magnitude are rounding residue of a
+#: zero (the Heavy's normals have 37 of about 1e-17 where the layout's symmetry puts a 0): the written
+#: out scoring leaves them out, which moves a score by at most this times |x|_1 <= k (x = tau / peak).
+ZERO = 1e-15
 
 
 class ExportError(ValueError):
@@ -129,13 +133,17 @@ class FlatMap:
         """[multiplications, additions, comparisons, divisions] of one level, as the C code counts them."""
         r, n, p0, p1 = (self._field(level, name) for name in ("r", "n", "p0", "p1"))
         planes = p1 - p0
-        # per plane a dot product of r entries, its two scores and the larger of them; the argmax: a tree
+        # per plane a dot product of r entries (at the top level, of its nonzero ones), its two scores and
+        # the larger of them; the argmax: a tree
         # of planes - 1 comparisons (or, beyond UNROLL_PLANES, a loop of as many) and the side of the
         # winner; the facet's n out-of-plane thrusts; the (r - 1) x r solve of x and its shift t S c_f
         # (the ending solve, or the coordinates of the level below, which its block computes)
         comparisons = planes + (planes - 1) + 1
-        multiplications = planes * (r + 2) + n + (r - 1) * (r + 1)
-        additions = planes * (r - 1) + (r - 1) * r
+        terms = np.full(planes, r)
+        if level == 0:  # written out with its nonzero terms only (_scores_written_out)
+            terms = (np.abs(self.normal[: r * planes].reshape(r, planes)) > ZERO).sum(axis=0)
+        multiplications = int(terms.sum()) + 2 * planes + n + (r - 1) * (r + 1)
+        additions = int(np.maximum(terms - 1, 0).sum()) + (r - 1) * r
         return np.array([multiplications, additions, comparisons, 0])
 
     def worst_path(self) -> tuple[np.ndarray, int, int]:
@@ -371,12 +379,6 @@ def _scores_in_loop(real: str, planes: int, r: int) -> list[str]:
         "    v[p] = minus > plus ? minus : plus;",
         "}",
     ]
-
-
-#: Entries of the top level's unit normals at most this large in magnitude are rounding residue of a
-#: zero (the Heavy's normals have 37 of about 1e-17 where the layout's symmetry puts a 0): the written
-#: out scoring leaves them out, which moves a score by at most this times |x|_1 <= k (x = tau / peak).
-ZERO = 1e-15
 
 
 def _scores_written_out(

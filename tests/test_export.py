@@ -87,13 +87,14 @@ def test_flat_tables_count_what_a_call_evaluates():
     flat = export.flatten(firmware.layout("odin").effectiveness)
     # Odin (k = 3, m = 4): one level of 6 planes, each holding 2 of the 4 columns, so every facet ends the
     # walk. Counted by hand from the generated code:
-    # multiplications: 6 dots of 3 (18) + 12 scores + 4 out-of-plane thrusts + a 2 x 3 solve (6) + its
-    #   2 shifts + peak t* + 4 scalings = 47;
-    # additions: 6 x 2 in the dots + 2 x 2 in the solve + 2 shift subtractions = 18;
+    # multiplications: 6 dots of 2 (each normal has one zero entry, left out of the written-out top
+    #   level) = 12 + 12 scores + 4 out-of-plane thrusts + a 2 x 3 solve (6) + its 2 shifts + peak t* +
+    #   4 scalings = 41;
+    # additions: 6 x 1 in the dots + 2 x 2 in the solve + 2 shift subtractions = 12;
     # comparisons: 3 finite + 2 for the peak + peak == 0 on the demand, 6 larger scores + 5 in the tree
     #   of the first largest + the winner's side, the lesser of 1 / t* and the peak, 8 clips = 27;
     # divisions: 3 (x = tau / peak) + 1 / t* = 4.
-    assert flat.operations() == {"multiplications": 47, "additions": 18, "comparisons": 27, "divisions": 4}
+    assert flat.operations() == {"multiplications": 41, "additions": 12, "comparisons": 27, "divisions": 4}
     _, levels, planes = flat.worst_path()
     assert (levels, planes) == (1, 6)
     # reals: 6 x 3 normals, 12 inverse offsets, 12 x 4 out-of-plane thrusts, 12 x 2 shifts, 6 x 2 x 3 solves,
@@ -149,7 +150,7 @@ def test_factor_script_reader_refuses_a_broken_script():
 def test_cli_export_writes_the_c_files_and_says_their_cost(tmp_path, capsys):
     assert main(["export", "--vehicle", "odin", "--format", "c", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "worst case per call: 47 multiplications" in out
+    assert "worst case per call: 41 multiplications" in out
     names = {path.name for path in tmp_path.iterdir()}
     assert {"odin_linf_f64.h", "odin_linf_f64.c", "odin_linf_f32.c", "odin_linf_f64_harness.c"} <= names
 
