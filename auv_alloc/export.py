@@ -501,10 +501,24 @@ def _dimension_block(
             int best, f;{own}
             {{ /* the facet scores +-(h . x) / d(+-h): t the largest, f its facet */
 {scoring}
-            }}{f"{chr(10)}{pad}top = t;" if top else ""}
+            }}{_scaling(real) if top else ""}
             out += f * {n}; /* out-of-plane thrusters at t times their bound */
             {writes}{tail}
         }}"""
+
+
+def _scaling(real: str) -> str:
+    """C lines of the top level setting t* and the factor of the thrust: peak where t* <= 1, else 1 / t*,
+    the lesser (Durham's scaling beyond the attainable set). Written where t* is known, so that the
+    division runs alongside the levels below rather than after them."""
+    pad = " " * 12
+    return (
+        f"\n{pad}optimum = peak * t;"
+        f"\n{pad}{{ /* the factor of the thrust: peak where t* <= 1, else 1 / t*, the lesser (Durham) */"
+        f"\n{pad}    const {real} beyond = 1 / t;"
+        f"\n{pad}    factor = beyond < peak ? beyond : peak;"
+        f"\n{pad}}}"
+    )
 
 
 def _check(real: str, k: int) -> str:
@@ -620,7 +634,7 @@ def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict
 
 {real} {prefix}_thrust(const {real} demand[{k}], {real} thrust[{m}])
 {{
-    {real} x[{k}], value[{m + 1}], peak, top = 0, optimum, factor; /* value[{m}]: padding columns */
+    {real} x[{k}], value[{m + 1}], peak, optimum, factor; /* value[{m}]: padding columns */
     const {real} *solve, *shift;
     int level = 0, i, finite;{walk}
 {_check(real, k)}
@@ -636,12 +650,6 @@ def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict
     do {{
 {blocks}
     }} while (0);
-    optimum = peak * top;
-    {{
-        /* peak where t* <= 1, else 1 / t*, the lesser (Durham's scaling beyond the attainable set) */
-        const {real} beyond = 1 / top;
-        factor = beyond < peak ? beyond : peak;
-    }}
 {_clipped(real, m)}
     return optimum;
 }}
