@@ -135,10 +135,10 @@ class FlatMap:
         r, n, p0, p1 = (self._field(level, name) for name in ("r", "n", "p0", "p1"))
         planes = p1 - p0
         # per plane a dot product of r entries (at the top level, of its nonzero ones), its two scores and
-        # the larger of them; the argmax: a tree
-        # of planes - 1 comparisons (or, beyond UNROLL_PLANES, a loop of as many) and the side of the
-        # winner; the facet's n out-of-plane thrusts; the (r - 1) x r solve of x and its shift t S c_f
-        # (the ending solve, or the coordinates of the level below, which its block computes)
+        # the larger of them; the argmax: a tree of planes - 1 comparisons (or, beyond UNROLL_PLANES, a
+        # loop of as many) and the side of the winner; the facet's n out-of-plane thrusts; the
+        # (r - 1) x r solve of x and its shift t S c_f
+        # (the in-plane thrusts where the plane ends the walk, else the coordinates of the level below)
         comparisons = planes + (planes - 1) + 1
         terms = np.full(planes, r)
         if level == 0:  # written out with its nonzero terms only (_scores_written_out)
