@@ -90,13 +90,15 @@ class FlatMap:
         the live zonotope, inf where d = 0, which happens only below such planes).
     out : (sum of 2n over planes,) float
         Per facet (2 per plane) and level column: the out-of-plane thrust per unit t.
-    shift : (sum of 2 (r - 1) over planes,) float
-        Per facet: S c_f, the plane's solve of what the out-of-plane thrusters deliver per unit t.
+    shift : (sum of 2 R over planes,) float
+        Per facet: S c_f, the plane's solve of what the out-of-plane thrusters deliver per unit t (R: the
+        r - 1 rows of the solve rounded up to a multiple of ``LANES``, the padding 0).
     child : (P,) int
         The number of the level of the in-plane sub-problem (>= 0; levels are numbered by dimension),
         or -(first entry of ``inside`` + 1) for a plane of exactly r - 1 columns, where a call ends.
-    solve : (sum of (r - 1) r over planes,) float
-        Per plane, row-major (r - 1) x r: diag(1/w_P) B_P^+ (child < 0) or Q^T (child >= 0).
+    solve : (sum of R r over planes,) float
+        Per plane, (r - 1) x r: diag(1/w_P) B_P^+ (child < 0) or Q^T (child >= 0), by columns of R (the
+        rows padded with 0), so that the product's loop over rows runs over contiguous entries.
     inside : (I,) int
         The thrusters of the rows of the ending planes' solves.
     lower, upper : (m,) float
@@ -137,14 +139,15 @@ class FlatMap:
         # per plane a dot product of r entries (at the top level, of its nonzero ones), its two scores and
         # the larger of them; the argmax: a tree of planes - 1 comparisons (or, beyond UNROLL_PLANES, a
         # loop of as many) and the side of the winner; the facet's n out-of-plane thrusts; the
-        # (r - 1) x r solve of x and its shift t S c_f
+        # (r - 1) x r solve of x (its rows padded to R) and its shift t S c_f
         # (the in-plane thrusts where the plane ends the walk, else the coordinates of the level below)
         comparisons = planes + (planes - 1) + 1
         terms = np.full(planes, r)
         if level == 0:  # written out with its nonzero terms only (_scores_written_out)
             terms = (np.abs(self.normal[: r * planes].reshape(r, planes)) > ZERO).sum(axis=0)
-        multiplications = int(terms.sum()) + 2 * planes + n + (r - 1) * (r + 1)
-        additions = int(np.maximum(terms - 1, 0).sum()) + (r - 1) * r
+        rows = _rows(r)  # the solve's loop runs over its padded rows
+        multiplications = int(terms.sum()) + 2 * planes + n + rows * (r + 1)
+        additions = int(np.maximum(terms - 1, 0).sum()) + rows * r
         return np.array([multiplications, additions, comparisons, 0])
 
     def worst_path(self) -> tuple[np.ndarray, int, int]:
@@ -277,9 +280,9 @@ def flatten(
             "normal": t.normal[p0:p1, :r],
             "inverse": inverse[p0:p1],
             "out": np.concatenate([out, np.zeros((*out.shape[:2], spare))], axis=2),
-            "shift": shift,
+            "shift": _padded(shift, 2),
             "child": np.r_[child, np.full(extra, child[0])],
-            "solve": solve,
+            "solve": _padded(solve.transpose(0, 2, 1), 2),
         }
         for name, block in blocks.items():
             if name not in ("child", "column"):
@@ -303,6 +306,19 @@ def flatten(
         upper=np.array(upper, dtype=float),
         dofs=t.dofs,
     )
+
+
+def _padded(block: np.ndarray, axis: int) -> np.ndarray:
+    """``block`` with zeros appended along ``axis`` to a multiple of ``LANES`` entries."""
+    extra = -block.shape[axis] % LANES
+    widths = [(0, 0)] * block.ndim
+    widths[axis] = (0, extra)
+    return np.pad(block, widths)
+
+
+def _rows(r: int) -> int:
+    """R: the r - 1 rows of a level's solve, rounded up to a multiple of ``LANES``."""
+    return -(-(r - 1) // LANES) * LANES
 
 
 def _integers(values: np.ndarray) -> str:
@@ -445,8 +461,9 @@ def _dimension_block(
     the walk's branch: a mispredicted branch then discards no arithmetic."""
     r, n, p0, p1, c0, normal, out, shift, solve = (int(v) for v in rows[0])
     planes, top, real = p1 - p0, first == 0, precision
-    strides = np.array([0, 0, planes, planes, n, planes * r, 2 * planes * n, 2 * planes * (r - 1)])
-    strides = np.r_[strides, planes * (r - 1) * r]
+    rows_ = _rows(r)
+    strides = np.array([0, 0, planes, planes, n, planes * r, 2 * planes * n, 2 * planes * rows_])
+    strides = np.r_[strides, planes * rows_ * r]
     assert np.array_equal(rows, rows[0] + np.arange(len(rows))[:, None] * strides), "uniform levels"
     pad = " " * 12
     if constants is None:
@@ -457,9 +474,12 @@ def _dimension_block(
     # the top level has every thruster as its columns, in order: it writes each value (none is left
     # unwritten on any path, so value needs no zeroing), at constant places
     writes = " ".join(f"value[{i if top else f'column[{i}]'}] = t * out[{i}];" for i in range(n))
-    sums = [_sum([f"solve[{q * r + i}] * x[{i}]" for i in range(r)]) for q in range(r - 1)]
-    product = "".join(f"\n{pad}    const {real} y{q} = {row} - t * shift[{q}];" for q, row in enumerate(sums))
-    ending = "\n".join(f"{pad}    value[inside[{q}]] = y{q};" for q in range(r - 1))
+    row = _sum([f"solve[{i * rows_} + q] * x[{i}]" for i in range(r)])
+    product = (
+        f"\n{pad}    {real} y[{rows_}];"
+        f"\n{pad}    for (int q = 0; q < {rows_}; ++q) y[q] = {row} - t * shift[q];"
+    )
+    ending = "\n".join(f"{pad}    value[inside[{q}]] = y[{q}];" for q in range(r - 1))
     if r == 1:
         tail = ""
     elif below is None:
@@ -469,7 +489,7 @@ def _dimension_block(
 {ending}
 {pad}}}"""
     else:
-        descent = "".join(f"\n{pad}    x[{q}] = y{q};" for q in range(r - 1))
+        descent = "".join(f"\n{pad}    x[{q}] = y[{q}];" for q in range(r - 1))
         tail = f"""
 {pad}{{ /* y = S (x - t c_f): the plane's r - 1 thrusters, or the sub-problem's coordinates */{product}
 {pad}    if (link < 0) {{ /* the plane's r - 1 thrusters: diag(1/w) B_P^+ (x - t c_f); the walk ends */
@@ -481,8 +501,8 @@ def _dimension_block(
 {pad}level = link - {below};"""
     if r > 1:
         tail = f"""
-{pad}shift = SHIFT + {shift} + {2 * planes * (r - 1)} * level + f * {r - 1}; /* S c_f: what they deliver */
-{pad}solve = SOLVE + {solve} + {planes * (r - 1) * r} * level + (f / 2) * {(r - 1) * r};
+{pad}shift = SHIFT + {shift} + {2 * planes * rows_} * level + f * {rows_}; /* S c_f: what they deliver */
+{pad}solve = SOLVE + {solve} + {planes * rows_ * r} * level + (f / 2) * {rows_ * r};
 {pad}link = CHILD[{p0} + {planes} * level + f / 2];{tail}"""
     declarations = f"\n{pad}int link;" if r > 1 else ""
     tables = (
