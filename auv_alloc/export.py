@@ -680,6 +680,13 @@ def harness(prefix: str, flat: FlatMap, precision: Precision = "double") -> str:
     ``time IN REPEATS`` prints the mean CPU nanoseconds per call (the process's CPU clock, so time the
     process spends preempted on a shared machine is not counted) over REPEATS passes over IN."""
     real, k, m = precision, flat.dofs, flat.thrusters
+    # timed: the call on the demand as a control loop has it (in place for double, converted for float)
+    timed_call = (
+        f"{prefix}_thrust(demands + n * {k}, thrust);"
+        if precision == "double"
+        else f"for (j = 0; j < {k}; ++j) tau[j] = ({real})demands[n * {k} + j];\n"
+        f"                {prefix}_thrust(tau, thrust);"
+    )
     return f"""/* Test and timing harness of {prefix} (auv-alloc export). C99 + POSIX clock_gettime. */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -735,8 +742,7 @@ int main(int argc, char **argv)
         clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &start);
         for (repeat = 0; repeat < repeats; ++repeat)
             for (n = 0; n < rows; ++n) {{
-                for (j = 0; j < {k}; ++j) tau[j] = ({real})demands[n * {k} + j];
-                {prefix}_thrust(tau, thrust);
+                {timed_call}
                 sink += thrust[0];
             }}
         clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &stop);
