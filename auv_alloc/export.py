@@ -86,8 +86,9 @@ class FlatMap:
         The unit normals h in their level's coordinates, per level r rows over its planes (row i: the
         i-th entries of its planes' normals), so the scoring loops run over contiguous planes.
     inverse : (2P,) float
-        Per level two rows over its planes: 1 / d(+h), then 1 / d(-h) (0 where the plane is no facet of
-        the live zonotope, inf where d = 0, which happens only below such planes).
+        Per level two rows over its planes: 1 / d(+h), then -1 / d(-h) (negated, so that each facet
+        score is one product, s times it), 0 where the plane is no facet of the live zonotope, inf where
+        d = 0 (which happens only below such planes).
     out : (sum of 2n over planes,) float
         Per facet (2 per plane) and level column: the out-of-plane thrust per unit t.
     shift : (sum of 2 R over planes,) float
@@ -130,7 +131,7 @@ class FlatMap:
         largest is t* (the map is homogeneous, so the demand need not be scaled for this)."""
         r, p0, p1, start = (self._field(0, name) for name in ("r", "p0", "p1", "normal"))
         s = demand @ self.normal[start : start + (p1 - p0) * r].reshape(r, -1)
-        return np.stack([s, -s], axis=1).ravel() * self.inverse[2 * p0 : 2 * p1].reshape(2, -1).T.ravel()
+        return (s * self.inverse[2 * p0 : 2 * p1].reshape(2, -1)).T.ravel()
 
     def level_operations(self, level: int) -> np.ndarray:
         """[multiplications, additions, comparisons, divisions] of one level, as the C code counts them."""
@@ -278,7 +279,7 @@ def flatten(
         blocks = {
             "column": np.r_[columns, np.full(spare, w.size)],
             "normal": t.normal[p0:p1, :r],
-            "inverse": inverse[p0:p1],
+            "inverse": inverse[p0:p1] * np.array([1.0, -1.0]),
             "out": np.concatenate([out, np.zeros((*out.shape[:2], spare))], axis=2),
             "shift": _padded(shift, 2),
             "child": np.r_[child, np.full(extra, child[0])],
@@ -391,7 +392,7 @@ def _scores_in_loop(real: str, planes: int, r: int) -> list[str]:
     return [
         f"for (int p = 0; p < {planes}; ++p) {{",
         f"    const {real} dot = {dot};",
-        f"    const {real} plus = dot * inverse[p], minus = -dot * inverse[{planes} + p];",
+        f"    const {real} plus = dot * inverse[p], minus = dot * inverse[{planes} + p];",
         "    s[p] = dot;",
         "    v[p] = minus > plus ? minus : plus;",
         "}",
@@ -409,8 +410,8 @@ def _scores_written_out(
         terms = [f"{_number(c, precision)} * x[{i}]" for i, c in enumerate(h) if abs(c) > ZERO]
         lines += [
             f"s[{p}] = {_sum(terms)};",
-            f"v[{p}] = s[{p}] * {_number(-minus, precision)} > s[{p}] * {_number(plus, precision)}"
-            f" ? s[{p}] * {_number(-minus, precision)} : s[{p}] * {_number(plus, precision)};",
+            f"v[{p}] = s[{p}] * {_number(minus, precision)} > s[{p}] * {_number(plus, precision)}"
+            f" ? s[{p}] * {_number(minus, precision)} : s[{p}] * {_number(plus, precision)};",
         ]
     return lines
 
