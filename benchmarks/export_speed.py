@@ -39,7 +39,7 @@ VEHICLE = "bluerov2-heavy"
 VARIANTS = (("f64", "C double"), ("f32", "C float"))
 COUNT = 20_000
 SEED = 0
-ROUNDS = 3
+ROUNDS = 5
 
 
 def heavy_demands(count: int = COUNT, seed: int = SEED) -> tuple[np.ndarray, allocators.Plan]:
