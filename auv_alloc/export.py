@@ -24,10 +24,13 @@ Every level of one dimension gets the same number of planes (padding planes scor
 the C code writes each dimension's scoring as a loop of constant trip count over planes stored
 contiguously, and the argmax as a tree of integer selects, which compilers emit as conditional moves
 (the first facet wins ties, as ``numpy.argmax`` in the reference). The demand's check and the final
-scaling and clip are written out with fabs, max and min, so that the only branches left are the walk's
-own (does the plane end it?): on random demands a mispredicted branch costs about as much as a level's
-scoring. No recursion (the loop over the levels
-of one path, unrolled by dimension), no allocation, ``static const`` tables in ``double`` or ``float``.
+scaling and clip are written out with fabs, max and min, so that the branches left are the walk's own
+(does the plane end it?), but for one select per level that gcc 12 still makes a branch: on random
+demands a mispredicted branch costs about as much as a level's scoring. The top level, which every call
+scores, is written out with its normals and offsets as constants; the others' scoring and solve loops
+have constant trip counts over tables padded to ``LANES``, which compilers vectorise. No recursion (the
+loop over the levels of one path, unrolled by dimension), no allocation, ``static const`` tables in
+``double`` or ``float``.
 The levels are stored by dimension, and the levels of one dimension have the same numbers of planes
 and columns (padding columns write a scratch thrust), so a level's tables are found from its index among
 those of its dimension: :attr:`FlatMap.level` keeps each level's starts (r, n, first and end plane,
