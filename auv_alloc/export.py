@@ -402,9 +402,7 @@ def _scores_in_loop(real: str, planes: int, r: int) -> list[str]:
     ]
 
 
-def _scores_written_out(
-    real: str, normal: np.ndarray, inverse: np.ndarray, precision: Precision
-) -> list[str]:
+def _scores_written_out(normal: np.ndarray, inverse: np.ndarray, precision: Precision) -> list[str]:
     """C lines scoring the top level's planes with its normals (planes, k) and inverse offsets
     (planes, 2) as constants in the code, one statement per plane with its nonzero terms only (the
     level every call scores, so its tables need no loads; ``ZERO``)."""
@@ -424,10 +422,11 @@ def _first_largest(real: str, names: list[str]) -> list[str]:
     that score, by a tree of selects over neighbours, each taking the right one only where it is
     strictly larger, so that every subtree keeps its first largest.
 
-    The tree compares the scores' bit patterns as integers: a score is max(plus, minus) >= 0 (or -0, on
-    a plane that is no facet, which never wins), and non-negative IEEE 754 numbers order as their bits
-    do, so the order is the same; compilers emit a pair of integer selects on one comparison as
-    conditional moves (of floating selects they make branches, which random demands mispredict)."""
+    The tree compares the scores' bit patterns as integers: a score is max(plus, minus) >= 0 (or -0
+    where it is zero, which never wins: a nonzero demand scores above 0 on some facet), and non-negative
+    IEEE 754 numbers order as their bits do, so the order is the same. Compilers emit a pair of integer
+    selects on one comparison as conditional moves (of floating selects they make branches, which
+    random demands mispredict); gcc 12 still makes one merge per level a branch."""
     bits = "int64_t" if real == "double" else "int32_t"
     score = {name: f"bits[{name}]" for name in names}
     plane = {name: name for name in names}
@@ -473,7 +472,7 @@ def _dimension_block(
     if constants is None:
         scores = _scores_in_loop(real, planes, r)
     else:
-        scores = _scores_written_out(real, *constants, precision)
+        scores = _scores_written_out(*constants, precision)
     scoring = "\n".join(pad + line for line in _argmax(real, planes, scores))
     # the top level has every thruster as its columns, in order: it writes each value (none is left
     # unwritten on any path, so value needs no zeroing), at constant places
