@@ -21,9 +21,16 @@ these weights and bounds (:func:`allocators.kernel_map.weighted_map`: the layout
    direction-preserving scaling), and clipped to [lower, upper] against rounding.
 
 Every level of one dimension gets the same number of planes (padding planes score 0 and never win), so
-the C code writes each dimension's scoring out, the argmax as a tree of selects without branches (the
-first facet wins ties, as ``numpy.argmax`` in the reference). No recursion (the loop over the levels
-of one path, unrolled by dimension), no allocation, ``static const`` tables in ``double`` or ``float``.
+the C code writes each dimension's scoring as a loop of constant trip count over planes stored
+contiguously, and the argmax as a tree of integer selects, which compilers emit as conditional moves
+(the first facet wins ties, as ``numpy.argmax`` in the reference). The demand's check and the final
+scaling and clip are written out with fabs, max and min, so that the branches left are the walk's own
+(does the plane end it?), but for one select per level that gcc 12 still makes a branch: on random
+demands a mispredicted branch costs about as much as a level's scoring. The top level, which every call
+scores, is written out with its normals and offsets as constants; the others' scoring and solve loops
+have constant trip counts over tables padded to ``LANES``, which compilers vectorise. No recursion (the
+loop over the levels of one path, unrolled by dimension), no allocation, ``static const`` tables in
+``double`` or ``float``.
 The levels are stored by dimension, and the levels of one dimension have the same numbers of planes
 and columns (padding columns write a scratch thrust), so a level's tables are found from its index among
 those of its dimension: :attr:`FlatMap.level` keeps each level's starts (r, n, first and end plane,
@@ -42,6 +49,7 @@ exposes no motor-factor binding there, so on ArduSub the same table goes into ``
 
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -57,6 +65,10 @@ Precision = Literal["double", "float"]
 #: Fields of a row of :attr:`FlatMap.level`: r, n, first plane, end plane, first column, then the starts
 #: of the level's normals, facet rows (OUT), shifts and solves in their flat arrays.
 LEVEL_FIELDS = ("r", "n", "p0", "p1", "c0", "normal", "out", "shift", "solve")
+#: Entries of the top level's unit normals at most this large in magnitude are rounding residue of a
+#: zero (the Heavy's normals have 37 of about 1e-17 where the layout's symmetry puts a 0): the written
+#: out scoring leaves them out, which moves a score by at most this times |x|_1 <= k (x = tau / peak).
+ZERO = 1e-15
 
 
 class ExportError(ValueError):
@@ -74,19 +86,23 @@ class FlatMap:
     column : (C,) int
         The thruster of each level column (m for a padding column).
     normal : (sum of r over planes,) float
-        The unit normals h, r entries per plane, in their level's coordinates.
+        The unit normals h in their level's coordinates, per level r rows over its planes (row i: the
+        i-th entries of its planes' normals), so the scoring loops run over contiguous planes.
     inverse : (2P,) float
-        1 / d(+h) and 1 / d(-h) per plane (0 where the plane is no facet of the live zonotope, inf where
-        d = 0, which happens only below such planes).
+        Per level two rows over its planes: 1 / d(+h), then -1 / d(-h) (negated, so that each facet
+        score is one product, s times it), 0 where the plane is no facet of the live zonotope, inf where
+        d = 0 (which happens only below such planes).
     out : (sum of 2n over planes,) float
         Per facet (2 per plane) and level column: the out-of-plane thrust per unit t.
-    shift : (sum of 2 (r - 1) over planes,) float
-        Per facet: S c_f, the plane's solve of what the out-of-plane thrusters deliver per unit t.
+    shift : (sum of 2 R over planes,) float
+        Per facet: S c_f, the plane's solve of what the out-of-plane thrusters deliver per unit t (R: the
+        r - 1 rows of the solve rounded up to a multiple of ``LANES``, the padding 0).
     child : (P,) int
         The number of the level of the in-plane sub-problem (>= 0; levels are numbered by dimension),
         or -(first entry of ``inside`` + 1) for a plane of exactly r - 1 columns, where a call ends.
-    solve : (sum of (r - 1) r over planes,) float
-        Per plane, row-major (r - 1) x r: diag(1/w_P) B_P^+ (child < 0) or Q^T (child >= 0).
+    solve : (sum of R r over planes,) float
+        Per plane, (r - 1) x r: diag(1/w_P) B_P^+ (child < 0) or Q^T (child >= 0), by columns of R (the
+        rows padded with 0), so that the product's loop over rows runs over contiguous entries.
     inside : (I,) int
         The thrusters of the rows of the ending planes' solves.
     lower, upper : (m,) float
@@ -117,20 +133,25 @@ class FlatMap:
         """The 2 P_0 facet scores of level 0 for ``demand`` (k,), what the C code computes first; their
         largest is t* (the map is homogeneous, so the demand need not be scaled for this)."""
         r, p0, p1, start = (self._field(0, name) for name in ("r", "p0", "p1", "normal"))
-        s = self.normal[start : start + (p1 - p0) * r].reshape(-1, r) @ demand
-        return np.stack([s, -s], axis=1).ravel() * self.inverse[2 * p0 : 2 * p1]
+        s = demand @ self.normal[start : start + (p1 - p0) * r].reshape(r, -1)
+        return (s * self.inverse[2 * p0 : 2 * p1].reshape(2, -1)).T.ravel()
 
     def level_operations(self, level: int) -> np.ndarray:
         """[multiplications, additions, comparisons, divisions] of one level, as the C code counts them."""
         r, n, p0, p1 = (self._field(level, name) for name in ("r", "n", "p0", "p1"))
         planes = p1 - p0
-        # per plane a dot product of r entries and its two scores; the argmax: per plane the side and the
-        # larger score, then a tree of maxima and the search for the first facet scoring t (or, beyond
-        # UNROLL_PLANES, two comparisons per plane in a loop); the facet's n out-of-plane thrusts; the
-        # (r - 1) x r solve of x and its shift t S c_f
-        comparisons = 2 * planes + (2 * (planes - 1) if planes <= UNROLL_PLANES else 0)
-        multiplications = planes * (r + 2) + n + (r - 1) * (r + 1)
-        additions = planes * (r - 1) + (r - 1) * r
+        # per plane a dot product of r entries (at the top level, of its nonzero ones), its two scores and
+        # the larger of them; the argmax: a tree of planes - 1 comparisons (or, beyond UNROLL_PLANES, a
+        # loop of as many) and the side of the winner; the facet's n out-of-plane thrusts; the
+        # (r - 1) x r solve of x (its rows padded to R) and its shift t S c_f
+        # (the in-plane thrusts where the plane ends the walk, else the coordinates of the level below)
+        comparisons = planes + (planes - 1) + 1
+        terms = np.full(planes, r)
+        if level == 0:  # written out with its nonzero terms only (_scores_written_out)
+            terms = (np.abs(self.normal[: r * planes].reshape(r, planes)) > ZERO).sum(axis=0)
+        rows = _rows(r)  # the solve's loop runs over its padded rows
+        multiplications = int(terms.sum()) + 2 * planes + n + rows * (r + 1)
+        additions = int(np.maximum(terms - 1, 0).sum()) + rows * r
         return np.array([multiplications, additions, comparisons, 0])
 
     def worst_path(self) -> tuple[np.ndarray, int, int]:
@@ -152,22 +173,28 @@ class FlatMap:
     def operations(self) -> dict[str, int]:
         """Worst-case arithmetic of one call: multiplications, additions, comparisons and divisions.
 
-        Besides the levels (:meth:`level_operations`): 3k + 1 comparisons and k divisions to check and
-        scale the demand, and the final peak t*, its test, 1 / t*, the m scalings and 2m clip comparisons.
+        Besides the levels (:meth:`level_operations`): 2k comparisons (k finite, k - 1 for the peak,
+        peak == 0) and k divisions to check and scale the demand, and the final peak t*, 1 / t*, the lesser
+        of it and the peak, the m scalings and 2m clip comparisons.
         """
         k, m = self.dofs, self.thrusters
         levels = self.worst_path()[0]
-        total = levels + np.array([1 + m, 0, 3 * k + 1 + 1 + 2 * m, k + 1])
+        total = levels + np.array([1 + m, 0, 2 * k + 1 + 2 * m, k + 1])
         return dict(
             zip(("multiplications", "additions", "comparisons", "divisions"), map(int, total), strict=True)
         )
 
     def table_bytes(self, precision: Precision) -> int:
-        """The size of the generated tables: reals of ``precision`` and 32-bit integers."""
+        """The size of the map's data, reals of ``precision`` and 32-bit integers: the generated tables
+        and the top level's normals and offsets, which the code holds as constants."""
         real = 8 if precision == "double" else 4
         reals = sum(a.size for a in (self.normal, self.inverse, self.out, self.shift, self.solve))
         integers = sum(a.size for a in (self.column, self.child, self.inside))  # the level rows: code
         return real * (reals + 2 * self.thrusters) + 4 * integers
+
+
+#: The planes of a level are padded to a multiple of this: two doubles fill an SSE2 or NEON register.
+LANES = 2
 
 
 def _plan_map(
@@ -217,10 +244,11 @@ def flatten(
     # Every level of dimension r gets as many planes and columns as the largest of them (padding planes
     # score 0, so they never win: a real plane scores max(+-s / d) >= 0 and ties go to the first; padding
     # columns write thrust m, a scratch entry), and the levels are stored by dimension, so that the C code
-    # finds a level's tables from its index among those of its dimension and writes its loops out.
+    # finds a level's tables from its index among those of its dimension and writes its loops out; the
+    # planes are padded to a multiple of LANES, so that compilers vectorise the scoring loops whole.
     dims = t.level_dim
     counts, widths = np.diff(t.level_planes, axis=1).ravel(), np.diff(t.level_columns, axis=1).ravel()
-    most = {int(r): int(counts[dims == r].max()) for r in np.unique(dims)}
+    most = {int(r): -(-int(counts[dims == r].max()) // LANES) * LANES for r in np.unique(dims)}
     wide = {int(r): int(widths[dims == r].max()) for r in np.unique(dims)}
     order = sorted(range(t.levels), key=lambda level: (-int(dims[level]), level))
     number = {level: index for index, level in enumerate(order)}
@@ -254,15 +282,17 @@ def flatten(
         blocks = {
             "column": np.r_[columns, np.full(spare, w.size)],
             "normal": t.normal[p0:p1, :r],
-            "inverse": inverse[p0:p1],
+            "inverse": inverse[p0:p1] * np.array([1.0, -1.0]),
             "out": np.concatenate([out, np.zeros((*out.shape[:2], spare))], axis=2),
-            "shift": shift,
+            "shift": _padded(shift, 2),
             "child": np.r_[child, np.full(extra, child[0])],
-            "solve": solve,
+            "solve": _padded(solve.transpose(0, 2, 1), 2),
         }
         for name, block in blocks.items():
             if name not in ("child", "column"):
                 block = np.concatenate([block, np.zeros((extra, *block.shape[1:]))])
+            if name in ("normal", "inverse"):  # by coordinate (side), each a row over the level's planes
+                block = block.T
             parts[name].append(block.ravel())
             sizes[name] += block.size
     flat = {name: np.concatenate(blocks) if blocks else np.zeros(0) for name, blocks in parts.items()}
@@ -280,6 +310,19 @@ def flatten(
         upper=np.array(upper, dtype=float),
         dofs=t.dofs,
     )
+
+
+def _padded(block: np.ndarray, axis: int) -> np.ndarray:
+    """``block`` with zeros appended along ``axis`` to a multiple of ``LANES`` entries."""
+    extra = -block.shape[axis] % LANES
+    widths = [(0, 0)] * block.ndim
+    widths[axis] = (0, extra)
+    return np.pad(block, widths)
+
+
+def _rows(r: int) -> int:
+    """R: the r - 1 rows of a level's solve, rounded up to a multiple of ``LANES``."""
+    return -(-(r - 1) // LANES) * LANES
 
 
 def _integers(values: np.ndarray) -> str:
@@ -328,96 +371,202 @@ def _sum(terms: list[str]) -> str:
 UNROLL_PLANES = 64
 
 
-def _argmax(real: str, planes: int, r: int) -> list[str]:
-    """C lines that set t (the largest facet score) and f (its facet, the first where equal)."""
-    dot = _sum([f"normal[{i}] * x[{i}]" for i in range(r)])
+def _argmax(real: str, planes: int, scores: list[str]) -> list[str]:
+    """C lines that set t (the largest facet score) and f (its facet, the first where equal) from
+    ``scores``, lines that write each plane's dot product s[p] and its larger score v[p]
+    (:func:`_scores_in_loop`, :func:`_scores_written_out`); the first largest score is found by
+    :func:`_first_largest`, or by a loop beyond ``UNROLL_PLANES`` planes."""
+    lines = [f"{real} s[{planes}], v[{planes}];", *scores]
     if planes > UNROLL_PLANES:
-        return [
-            f"t = -{real.upper()}_LARGEST;",
-            "f = 0;",
-            f"for (p = 0; p < {planes}; ++p, normal += {r}) {{",
-            f"    const {real} s = {dot};",
-            f"    const {real} plus = s * inverse[2 * p], minus = -s * inverse[2 * p + 1];",
-            "    if (plus > t) { t = plus; f = 2 * p; }",
-            "    if (minus > t) { t = minus; f = 2 * p + 1; }",
-            "}",
+        lines += [
+            "best = 0;",
+            f"for (int p = 1; p < {planes}; ++p) best = v[p] > v[best] ? p : best;",
+            "t = v[best];",
         ]
+    else:
+        lines += _first_largest(real, [str(p) for p in range(planes)])
+    return [*lines, "f = 2 * best + (s[best] < 0); /* the side that scores t */"]
+
+
+def _scores_in_loop(real: str, planes: int, r: int) -> list[str]:
+    """C lines scoring a level's planes from its tables ``normal`` and ``inverse``: a loop over the
+    planes (the tables are rows over them, so it is one a compiler vectorises)."""
+    dot = _sum([f"normal[{i * planes} + p] * x[{i}]" for i in range(r)])
+    return [
+        f"for (int p = 0; p < {planes}; ++p) {{",
+        f"    const {real} dot = {dot};",
+        f"    const {real} plus = dot * inverse[p], minus = dot * inverse[{planes} + p];",
+        "    s[p] = dot;",
+        "    v[p] = minus > plus ? minus : plus;",
+        "}",
+    ]
+
+
+def _scores_written_out(normal: np.ndarray, inverse: np.ndarray, precision: Precision) -> list[str]:
+    """C lines scoring the top level's planes with its normals (planes, k) and inverse offsets
+    (planes, 2) as constants in the code, one statement per plane with its nonzero terms only (the
+    level every call scores, so its tables need no loads; ``ZERO``)."""
     lines = []
-    for p in range(planes):
-        s = _sum([f"normal[{p * r + i}] * x[{i}]" for i in range(r)])
+    for p, (h, (plus, minus)) in enumerate(zip(normal, inverse, strict=True)):
+        terms = [f"{_number(c, precision)} * x[{i}]" for i, c in enumerate(h) if abs(c) > ZERO]
         lines += [
-            f"const {real} s{p} = {s};",
-            f"const {real} plus{p} = s{p} * inverse[{2 * p}], minus{p} = -s{p} * inverse[{2 * p + 1}];",
-            f"const int f{p} = {2 * p} + (s{p} < 0);",  # the side that scores max(plus, minus) >= 0
-            f"const {real} v{p} = minus{p} > plus{p} ? minus{p} : plus{p};",
+            f"s[{p}] = {_sum(terms)};",
+            f"v[{p}] = s[{p}] * {_number(minus, precision)} > s[{p}] * {_number(plus, precision)}"
+            f" ? s[{p}] * {_number(minus, precision)} : s[{p}] * {_number(plus, precision)};",
         ]
-    names = [f"v{p}" for p in range(planes)]
-    while len(names) > 1:  # t: a tree of maxima over neighbours
-        merged = [f"{a}_{b[1:]}" for a, b in zip(names[0::2], names[1::2], strict=False)]
-        lines += [
-            f"const {real} {v} = {b} > {a} ? {b} : {a};"
-            for v, a, b in zip(merged, names[0::2], names[1::2], strict=False)
-        ]
-        names = merged + ([names[-1]] if len(names) % 2 else [])
-    lines += [f"t = {names[0]};", f"f = f{planes - 1};"]
-    # f: the first facet scoring t, by integer masks from the last plane to the first (no branches)
-    lines += [f"f ^= (f ^ f{p}) & -(v{p} == t);" for p in range(planes - 2, -1, -1)]
     return lines
 
 
-def _dimension_block(rows: np.ndarray, first: int, below: int, real: str, top: bool) -> str:
+def _first_largest(real: str, names: list[str]) -> list[str]:
+    """C lines setting ``best`` to the first plane of the largest score v[p] (numpy.argmax's) and t to
+    that score, by a tree of selects over neighbours, each taking the right one only where it is
+    strictly larger, so that every subtree keeps its first largest.
+
+    The tree compares the scores' bit patterns as integers: a score is max(plus, minus) >= 0 (or -0
+    where it is zero, which never wins: a nonzero demand scores above 0 on some facet), and non-negative
+    IEEE 754 numbers order as their bits do, so the order is the same. Compilers emit a pair of integer
+    selects on one comparison as conditional moves (of floating selects they make branches, which
+    random demands mispredict); gcc 12 still makes one merge per level a branch."""
+    bits = "int64_t" if real == "double" else "int32_t"
+    score = {name: f"bits[{name}]" for name in names}
+    plane = {name: name for name in names}
+    lines = [f"{bits} bits[{len(names)}];", "memcpy(bits, v, sizeof bits);"]
+    while len(names) > 1:
+        merged = [f"{a}_{b}" for a, b in zip(names[0::2], names[1::2], strict=False)]
+        for v, a, b in zip(merged, names[0::2], names[1::2], strict=False):
+            if len(names) > 2:  # the root's score is not needed: t is read back at its plane
+                lines.append(f"const {bits} b{v} = {score[b]} > {score[a]} ? {score[b]} : {score[a]};")
+            lines.append(f"const int p{v} = {score[b]} > {score[a]} ? {plane[b]} : {plane[a]};")
+            score[v], plane[v] = f"b{v}", f"p{v}"
+        names = merged + ([names[-1]] if len(names) % 2 else [])
+    return [*lines, f"best = {plane[names[0]]};", "t = v[best];"]
+
+
+def _dimension_block(
+    rows: np.ndarray,
+    first: int,
+    below: int | None,
+    precision: Precision,
+    constants: tuple[np.ndarray, np.ndarray] | None = None,
+) -> str:
     """The C of the levels of one dimension (module docstring, steps 2-4): ``rows`` their level rows
     (uniform strides), ``first`` the number of the first of them, ``below`` that of the first level of
-    the dimension below (the number a child link is counted from).
+    the dimension below (the number a child link is counted from; None for the lowest dimension, whose
+    planes all end the walk); ``constants`` the top level's normals and inverse offsets, scored as
+    constants in the code (:func:`_scores_written_out`).
 
     A level of dimension r descends to one of dimension r - 1, so the walk is these blocks for r = k,
     k - 1, ... in sequence (the loop over the levels of a path, unrolled by dimension), each leaving the
     ``do {} while (0)`` around them by ``break`` where its plane ends the walk. ``level`` is the index of
-    the level among those of its dimension."""
+    the level among those of its dimension. The (r - 1) x r solve of the winning plane,
+    y = S (x - t c_f), is the same product whether the plane ends the walk (S = diag(1/w_P) B_P^+, y the
+    in-plane thrusts) or descends (S = Q^T, y the sub-problem's coordinates), so it is computed before
+    the walk's branch: a mispredicted branch then discards no arithmetic."""
     r, n, p0, p1, c0, normal, out, shift, solve = (int(v) for v in rows[0])
-    planes = p1 - p0
-    strides = np.array([0, 0, planes, planes, n, planes * r, 2 * planes * n, 2 * planes * (r - 1)])
-    strides = np.r_[strides, planes * (r - 1) * r]
+    planes, top, real = p1 - p0, first == 0, precision
+    rows_ = _rows(r)
+    strides = np.array([0, 0, planes, planes, n, planes * r, 2 * planes * n, 2 * planes * rows_])
+    strides = np.r_[strides, planes * rows_ * r]
     assert np.array_equal(rows, rows[0] + np.arange(len(rows))[:, None] * strides), "uniform levels"
     pad = " " * 12
-    scoring = "\n".join(pad + line for line in _argmax(real, planes, r))
-    writes = " ".join(f"value[column[{i}]] = t * out[{i}];" for i in range(n))
-    sums = [_sum([f"solve[{q * r + i}] * x[{i}]" for i in range(r)]) for q in range(r - 1)]
-    ending = "\n".join(f"{pad}    value[inside[{q}]] = {row} - t * shift[{q}];" for q, row in enumerate(sums))
-    descent = "\n".join(f"{pad}    const {real} y{q} = {row} - t * shift[{q}];" for q, row in enumerate(sums))
-    descent += "".join(f"\n{pad}    x[{q}] = y{q};" for q in range(r - 1))
-    tail = (
-        ""
-        if r == 1
-        else f"""
-{pad}shift = SHIFT + {shift} + {2 * planes * (r - 1)} * level + f * {r - 1}; /* S c_f: what they deliver */
-{pad}p = f / 2;
-{pad}solve = SOLVE + {solve} + {planes * (r - 1) * r} * level + p * {(r - 1) * r};
-{pad}link = CHILD[{p0} + {planes} * level + p];
-{pad}if (link < 0) {{ /* the plane's r - 1 thrusters: diag(1/w) B_P^+ (x - t c_f); the walk ends */
+    if constants is None:
+        scores = _scores_in_loop(real, planes, r)
+    else:
+        scores = _scores_written_out(*constants, precision)
+    scoring = "\n".join(pad + line for line in _argmax(real, planes, scores))
+    # the top level has every thruster as its columns, in order: it writes each value (none is left
+    # unwritten on any path, so value needs no zeroing), at constant places
+    writes = " ".join(f"value[{i if top else f'column[{i}]'}] = t * out[{i}];" for i in range(n))
+    row = _sum([f"solve[{i * rows_} + q] * x[{i}]" for i in range(r)])
+    product = (
+        f"\n{pad}    {real} y[{rows_}];"
+        f"\n{pad}    for (int q = 0; q < {rows_}; ++q) y[q] = {row} - t * shift[q];"
+    )
+    ending = "\n".join(f"{pad}    value[inside[{q}]] = y[{q}];" for q in range(r - 1))
+    if r == 1:
+        tail = ""
+    elif below is None:
+        tail = f"""
+{pad}{{ /* every plane here has r - 1 thrusters: diag(1/w) B_P^+ (x - t c_f) */{product}
 {pad}    const int *inside = INSIDE + (-link - 1);
 {ending}
-{pad}    break;
-{pad}}}
-{pad}{{ /* the in-plane sub-problem in its level's coordinates: Q^T (x - t c_f) */
-{descent}
+{pad}}}"""
+    else:
+        descent = "".join(f"\n{pad}    x[{q}] = y[{q}];" for q in range(r - 1))
+        tail = f"""
+{pad}{{ /* y = S (x - t c_f): the plane's r - 1 thrusters, or the sub-problem's coordinates */{product}
+{pad}    if (link < 0) {{ /* the plane's r - 1 thrusters: diag(1/w) B_P^+ (x - t c_f); the walk ends */
+{pad}        const int *inside = INSIDE + (-link - 1);
+{textwrap.indent(ending, "    ")}
+{pad}        break;
+{pad}    }}{descent}
 {pad}}}
 {pad}level = link - {below};"""
+    if r > 1:
+        tail = f"""
+{pad}shift = SHIFT + {shift} + {2 * planes * rows_} * level + f * {rows_}; /* S c_f: what they deliver */
+{pad}solve = SOLVE + {solve} + {planes * rows_ * r} * level + (f / 2) * {rows_ * r};
+{pad}link = CHILD[{p0} + {planes} * level + f / 2];{tail}"""
+    declarations = f"\n{pad}int link;" if r > 1 else ""
+    tables = (
+        ""
+        if top
+        else f"\n{pad}const int *column = COLUMN + {c0} + {n} * level;"
+        f"\n{pad}const {real} *normal = NORMAL + {normal} + {planes * r} * level;"
+        f"\n{pad}const {real} *inverse = INVERSE + {2 * p0} + {2 * planes} * level;"
     )
-    declarations = f"\n{pad}const {real} *shift, *solve;\n{pad}int p, link;" if r > 1 else ""
     return f"""        {{ /* the levels of dimension {r} (numbers {first}..): {planes} planes, {n} columns */
-            const int *column = COLUMN + {c0} + {n} * level;
-            const {real} *normal = NORMAL + {normal} + {planes * r} * level;
-            const {real} *inverse = INVERSE + {2 * p0} + {2 * planes} * level;
+            /* level {first} + level */{tables}
             const {real} *out = OUT + {out} + {2 * planes * n} * level;{declarations}
             {real} t;
-            int f;
+            int best, f;
             {{ /* the facet scores +-(h . x) / d(+-h): t the largest, f its facet */
 {scoring}
-            }}{f"{chr(10)}{pad}top = t;" if top else ""}
+            }}{_scaling(real) if top else ""}
             out += f * {n}; /* out-of-plane thrusters at t times their bound */
             {writes}{tail}
         }}"""
+
+
+def _scaling(real: str) -> str:
+    """C lines of the top level setting t* and the factor of the thrust: peak where t* <= 1, else 1 / t*,
+    the lesser (Durham's scaling beyond the attainable set). Written where t* is known, so that the
+    division runs alongside the levels below rather than after them."""
+    pad = " " * 12
+    return (
+        f"\n{pad}optimum = peak * t;"
+        f"\n{pad}{{ /* the factor of the thrust: peak where t* <= 1, else 1 / t*, the lesser (Durham) */"
+        f"\n{pad}    const {real} beyond = 1 / t;"
+        f"\n{pad}    factor = beyond < peak ? beyond : peak;"
+        f"\n{pad}}}"
+    )
+
+
+def _check(real: str, k: int) -> str:
+    """C lines setting ``peak`` to the demand's largest magnitude and ``finite`` to whether every entry is
+    finite, written out without branches (fabs, max and integer ands)."""
+    fabs, largest = ("fabs" if real == "double" else "fabsf"), f"{real.upper()}_LARGEST"
+    lines = [f"    const {real} size{i} = {fabs}(demand[{i}]);" for i in range(k)]
+    lines += ["    peak = size0;"] + [f"    peak = size{i} > peak ? size{i} : peak;" for i in range(1, k)]
+    finite = " & ".join(f"(size{i} <= {largest})" for i in range(k))  # 0 for NaN or infinity
+    return "\n".join(["    {", *lines, f"    finite = {finite};", "    }"])
+
+
+def _normalised(real: str, k: int) -> str:
+    """C lines setting x to the demand scaled to a largest entry of 1 (the map is positively
+    homogeneous): one division, then k multiplications by its result."""
+    lines = [f"    const {real} scale = 1 / peak;"] + [f"    x[{i}] = demand[{i}] * scale;" for i in range(k)]
+    return "\n".join(["    {", *lines, "    }"])
+
+
+def _clipped(real: str, m: int) -> str:
+    """C lines writing the thrust: each value times the factor, clipped to [LOWER, UPPER] with min and max
+    (no branches; a loop of constant trip count, which compilers vectorise)."""
+    return f"""    for (i = 0; i < {m}; ++i) {{
+        const {real} scaled = value[i] * factor;
+        const {real} low = scaled > UPPER[i] ? UPPER[i] : scaled;
+        thrust[i] = low < LOWER[i] ? LOWER[i] : low;
+    }}"""
 
 
 def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict[str, str]:
@@ -450,11 +599,22 @@ def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict
 
 #endif
 """
+    dims = flat.level[:, 0]
+    # the top level's normals and offsets are constants in the code and its columns every thruster in
+    # order, so a single level reads no columns, normals or offsets from tables
+    nested = len(np.unique(dims)) > 1
+    assert np.array_equal(flat.column[: flat.level[0, 1]], np.arange(m)), "the top level has every column"
     tables = "\n".join(
         [
-            _table("int", "COLUMN", flat.column, precision),
-            _table(real, "NORMAL", flat.normal, precision),
-            _table(real, "INVERSE", flat.inverse, precision),
+            *(
+                [
+                    _table("int", "COLUMN", flat.column, precision),
+                    _table(real, "NORMAL", flat.normal, precision),
+                    _table(real, "INVERSE", flat.inverse, precision),
+                ]
+                if nested
+                else []
+            ),
             _table(real, "OUT", flat.out, precision),
             _table(real, "SHIFT", flat.shift, precision),
             _table("int", "CHILD", flat.child, precision),
@@ -464,20 +624,29 @@ def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict
             _table(real, "UPPER", flat.upper, precision),
         ]
     )
-    dims = flat.level[:, 0]
     starts = {
         int(r): int(np.flatnonzero(dims == r)[0]) for r in np.unique(dims)
     }  # levels stored by dimension
+    planes = flat.level[0, 3] - flat.level[0, 2]
+    constants = (
+        flat.normal[: k * planes].reshape(k, planes).T,
+        flat.inverse[: 2 * planes].reshape(2, planes).T,
+    )
     blocks = "\n".join(
-        _dimension_block(flat.level[dims == r], starts[r], starts.get(r - 1, 0), real, r == k)
+        _dimension_block(
+            flat.level[dims == r], starts[r], starts.get(r - 1), precision, constants if r == k else None
+        )
         for r in sorted(starts, reverse=True)
     )
+
     source = f"""/* {prefix}: generated by auv-alloc export; see {prefix}.h. C99.
  * The walk of allocators.kernel.evaluate, one block per level dimension; the levels of a dimension have
  * the same numbers of planes and columns, so their tables are found from the level's index among them.
  * Facet f of a level is 2 p + side (side 1: -h). */
 #include <float.h>
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 #include "{prefix}.h"
 
 #define {real.upper()}_LARGEST {largest}
@@ -486,29 +655,23 @@ def c_files(flat: FlatMap, prefix: str, precision: Precision = "double") -> dict
 
 {real} {prefix}_thrust(const {real} demand[{k}], {real} thrust[{m}])
 {{
-    {real} x[{k}], value[{m + 1}], peak = 0, top = 0, optimum, factor; /* value[{m}]: padding columns */
-    int level = 0, i, bad = 0;
-    for (i = 0; i < {m}; ++i) thrust[i] = 0;
-    for (i = 0; i <= {m}; ++i) value[i] = 0;
-    for (i = 0; i < {k}; ++i) {{
-        const {real} size = demand[i] < 0 ? -demand[i] : demand[i];
-        bad |= !(size <= {real.upper()}_LARGEST); /* NaN or infinity */
-        peak = size > peak ? size : peak;
+    {real} x[{k}], value[{m + 1}], peak, optimum, factor; /* value[{m}]: padding columns */
+    const {real} *solve, *shift;
+    int level = 0, i, finite;
+{_check(real, k)}
+    if (!finite) {{ /* NaN or infinity */
+        for (i = 0; i < {m}; ++i) thrust[i] = 0;
+        return -1;
     }}
-    if (bad) return -1;
-    if (peak == 0) return 0;
-    for (i = 0; i < {k}; ++i) x[i] = demand[i] / peak; /* the map is positively homogeneous */
+    if (peak == 0) {{
+        for (i = 0; i < {m}; ++i) thrust[i] = 0;
+        return 0;
+    }}
+{_normalised(real, k)}
     do {{
 {blocks}
     }} while (0);
-    optimum = peak * top;
-    factor = optimum <= 1 ? peak : 1 / top; /* beyond the attainable set: Durham's scaling */
-    for (i = 0; i < {m}; ++i) {{
-        {real} scaled = value[i] * factor;
-        if (scaled > UPPER[i]) scaled = UPPER[i];
-        if (scaled < LOWER[i]) scaled = LOWER[i];
-        thrust[i] = scaled;
-    }}
+{_clipped(real, m)}
     return optimum;
 }}
 """
@@ -520,6 +683,13 @@ def harness(prefix: str, flat: FlatMap, precision: Precision = "double") -> str:
     ``time IN REPEATS`` prints the mean CPU nanoseconds per call (the process's CPU clock, so time the
     process spends preempted on a shared machine is not counted) over REPEATS passes over IN."""
     real, k, m = precision, flat.dofs, flat.thrusters
+    # timed: the call on the demand as a control loop has it (in place for double, converted for float)
+    timed_call = (
+        f"{prefix}_thrust(demands + n * {k}, thrust);"
+        if precision == "double"
+        else f"for (j = 0; j < {k}; ++j) tau[j] = ({real})demands[n * {k} + j];\n"
+        f"                {prefix}_thrust(tau, thrust);"
+    )
     return f"""/* Test and timing harness of {prefix} (auv-alloc export). C99 + POSIX clock_gettime. */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -575,8 +745,7 @@ int main(int argc, char **argv)
         clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &start);
         for (repeat = 0; repeat < repeats; ++repeat)
             for (n = 0; n < rows; ++n) {{
-                for (j = 0; j < {k}; ++j) tau[j] = ({real})demands[n * {k} + j];
-                {prefix}_thrust(tau, thrust);
+                {timed_call}
                 sink += thrust[0];
             }}
         clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &stop);

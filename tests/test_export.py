@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from allocators import kernel_map
 from auv_alloc import export, firmware
 from auv_alloc.cli import main
 from plant import vehicles
@@ -69,15 +70,16 @@ def test_compiled_map_of_given_weights_and_a_dead_thruster_gives_the_python_maps
 
 
 @needs_gcc
-def test_compiled_map_with_its_scoring_in_loops_gives_the_python_maps_thrust(tmp_path, monkeypatch):
-    # levels with more than UNROLL_PLANES planes (none of the layouts here) score their planes in a loop
+def test_compiled_map_with_its_argmax_in_loops_gives_the_python_maps_thrust(tmp_path, monkeypatch):
+    # levels with more than UNROLL_PLANES planes (none of the layouts here) find their largest score in
+    # a loop instead of a tree of selects
     monkeypatch.setattr(export, "UNROLL_PLANES", 4)
     spec = firmware.layout("bluerov2-heavy")
     gauge = firmware.allocators.attainable(spec.effectiveness, bounds=spec.bounds)
     demands = firmware.draw_demands(gauge, ROWS, seed=13)
     expected = spec.create("linf").prepare().solve_many(demands).thrust
     flat = export.flatten(spec.effectiveness, spec.bounds)
-    assert "for (p = 0; p < 12; ++p" in export.c_files(flat, "map", "double")["map.c"]
+    assert "for (int p = 1; p < 12; ++p) best" in export.c_files(flat, "map", "double")["map.c"]
     _compare(flat, demands, expected, tmp_path)
 
 
@@ -85,13 +87,14 @@ def test_flat_tables_count_what_a_call_evaluates():
     flat = export.flatten(firmware.layout("odin").effectiveness)
     # Odin (k = 3, m = 4): one level of 6 planes, each holding 2 of the 4 columns, so every facet ends the
     # walk. Counted by hand from the generated code:
-    # multiplications: 6 dots of 3 (18) + 12 scores + 4 out-of-plane thrusts + a 2 x 3 solve (6) + its
-    #   2 shifts + peak t* + 4 scalings = 47;
-    # additions: 6 x 2 in the dots + 2 x 2 in the solve + 2 shift subtractions = 18;
-    # comparisons: 3 x 3 on the demand (size, finite, peak) + peak == 0, 6 signs + 6 larger scores +
-    #   5 in the tree of maxima + 5 in the search for the first, the test of t* against 1, 8 clips = 41;
+    # multiplications: 6 dots of 2 (each normal has one zero entry, left out of the written-out top
+    #   level) = 12 + 12 scores + 4 out-of-plane thrusts + a 2 x 3 solve (6) + its 2 shifts + peak t* +
+    #   4 scalings = 41;
+    # additions: 6 x 1 in the dots + 2 x 2 in the solve + 2 shift subtractions = 12;
+    # comparisons: 3 finite + 2 for the peak + peak == 0 on the demand, 6 larger scores + 5 in the tree
+    #   of the first largest + the winner's side, the lesser of 1 / t* and the peak, 8 clips = 27;
     # divisions: 3 (x = tau / peak) + 1 / t* = 4.
-    assert flat.operations() == {"multiplications": 47, "additions": 18, "comparisons": 41, "divisions": 4}
+    assert flat.operations() == {"multiplications": 41, "additions": 12, "comparisons": 27, "divisions": 4}
     _, levels, planes = flat.worst_path()
     assert (levels, planes) == (1, 6)
     # reals: 6 x 3 normals, 12 inverse offsets, 12 x 4 out-of-plane thrusts, 12 x 2 shifts, 6 x 2 x 3 solves,
@@ -147,7 +150,7 @@ def test_factor_script_reader_refuses_a_broken_script():
 def test_cli_export_writes_the_c_files_and_says_their_cost(tmp_path, capsys):
     assert main(["export", "--vehicle", "odin", "--format", "c", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "worst case per call: 47 multiplications" in out
+    assert "worst case per call: 41 multiplications" in out
     names = {path.name for path in tmp_path.iterdir()}
     assert {"odin_linf_f64.h", "odin_linf_f64.c", "odin_linf_f32.c", "odin_linf_f64_harness.c"} <= names
 
@@ -180,9 +183,13 @@ def test_cli_compare_firmware_prints_the_draw_and_writes_the_figure(tmp_path, ca
 def test_export_speed_benchmark_times_the_same_answers():
     from benchmarks.export_speed import export_speed
 
-    table = export_speed(count=300, repeats=1)
+    table = export_speed(count=300, repeats=1, rounds=1)
     builds = ["C double", "C float", "C double, -march=native", "C float, -march=native"]
-    assert list(table.index) == ["plan.thrust (Python)", *builds]
-    for build in builds:
-        assert table.loc[build, "max_difference"] <= TOLERANCE["float" if "float" in build else "double"]
+    pythons = ["plan.thrust (Python, numba kernel)", "plan.thrust (Python, numpy)"]
+    if not kernel_map.COMPILED:
+        pythons = ["plan.thrust (Python)"]
+    assert list(table.index) == [*pythons, *builds]  # the baseline first: what a user with [all] gets
+    for row in pythons + builds:
+        assert table.loc[row, "max_difference"] <= TOLERANCE["float" if "float" in row else "double"]
     assert np.all(table["ns_per_call"] > 0.0)
+    assert table["speedup"].iloc[0] == 1.0
