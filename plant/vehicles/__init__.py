@@ -9,7 +9,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 
 from plant.parameters import OdinParameters
@@ -19,6 +20,8 @@ from plant.vehicles.bluerov2_heavy import BLUEROV2_HEAVY, bluerov2_heavy
 from plant.vehicles.odin import odin
 
 _BUILDERS: dict[str, Callable[..., Vehicle]] = {"odin": odin, "bluerov2-heavy": bluerov2_heavy}
+#: Vehicles known by name for a while (:func:`registered`), e.g. one read from a vehicle file.
+_REGISTERED: dict[str, Vehicle] = {}
 
 
 class UnknownVehicleError(KeyError):
@@ -43,9 +46,31 @@ def get(name: str | Vehicle) -> Vehicle:
     """
     if isinstance(name, Vehicle):
         return name
+    if name in _REGISTERED:
+        return _REGISTERED[name]
     if name not in _BUILDERS:
-        raise UnknownVehicleError(f"unknown vehicle {name!r}; valid names: {', '.join(_BUILDERS)}")
+        valid = ", ".join([*_BUILDERS, *_REGISTERED])
+        raise UnknownVehicleError(f"unknown vehicle {name!r}; valid names: {valid}")
     return _BUILDERS[name]()
+
+
+@contextmanager
+def registered(vehicle: Vehicle) -> Iterator[Vehicle]:
+    """Within the ``with`` block, ``get(vehicle.name)`` is ``vehicle`` (in this process only): what lets
+    code that looks a run's vehicle up by name (figures, tables) find one read from a vehicle file.
+
+    Raises
+    ------
+    ValueError
+        If ``vehicle.name`` is a built-in name or already registered.
+    """
+    if vehicle.name in _BUILDERS or vehicle.name in _REGISTERED:
+        raise ValueError(f"vehicle name {vehicle.name!r} is taken ({', '.join([*_BUILDERS, *_REGISTERED])})")
+    _REGISTERED[vehicle.name] = vehicle
+    try:
+        yield vehicle
+    finally:
+        del _REGISTERED[vehicle.name]
 
 
 def with_parameters(vehicle: Vehicle, parameters: OdinParameters | RigidBodyParameters) -> Vehicle:
@@ -79,5 +104,6 @@ __all__ = [
     "get",
     "names",
     "odin",
+    "registered",
     "with_parameters",
 ]
