@@ -56,6 +56,9 @@ class Outcome(IntEnum):
     #: PX4's sequential desaturation moved the thrust along the mix columns of low-priority axes.
     DESATURATED = 10
 
+    def __str__(self) -> str:  # Python 3.11's IntEnum prints the bare number; print(outcome) names it
+        return f"{type(self).__name__}.{self.name}"
+
     @property
     def label(self) -> str:
         """The display word, e.g. ``direction-preserved``."""

@@ -14,6 +14,7 @@ progress bar on stderr; stdout carries only results.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 import tempfile
@@ -26,7 +27,9 @@ from typing import TYPE_CHECKING, Any, NoReturn
 if TYPE_CHECKING:
     import numpy as np
 
+    from auv_alloc.firmware import FirmwareLayout
     from benchmarks.cases import Layout
+    from plant.vehicle_file import VehicleDescription
 
 #: The first line of ``auv-alloc --help``.
 DESCRIPTION = (
@@ -38,6 +41,12 @@ EFFECTIVENESS_FORMAT = (
     "a k x m matrix B (one row per DOF, one column per thruster, normalised as Eq. 12): "
     ".npy (numpy.save), .csv (comma-separated) or any other name (whitespace-separated text); "
     "lines starting with # are comments"
+)
+#: What ``--vehicle`` takes (also in the README and docs/your-vehicle.md).
+VEHICLE_FORMAT = (
+    "a built-in vehicle (odin, bluerov2-heavy), an ArduSub frame (ardusub-vectored-6dof, ...), or a file: "
+    "a vehicle file (.toml, format in plant/vehicle_file.py; examples in examples/vehicles/), a PX4 "
+    "airframe (CA_ROTOR_* parameters) or an ArduSub script (Motors_6DoF:add_motor calls)"
 )
 MICRO = "\N{MICRO SIGN}s"
 
@@ -124,7 +133,8 @@ def non_negative_integer(text: str) -> int:
 
 
 def _numbers_stay_values(argv: Sequence[str]) -> list[str]:
-    """Negative numbers such as ``-inf`` or ``-1e-3`` as values, not option names.
+    """Negative numbers such as ``-inf`` or ``-1e-3`` (and lists such as ``-0.8,-1``) as values, not option
+    names.
 
     argparse takes only ``-1`` and ``-.5`` style tokens for negative numbers; any other token starting
     with ``-`` reads as an option. A leading space keeps the token a value and ``float`` ignores it.
@@ -133,7 +143,7 @@ def _numbers_stay_values(argv: Sequence[str]) -> list[str]:
     for token in argv:
         if token.startswith("-") and not token.startswith("--"):
             try:
-                float(token)
+                [float(part) for part in token.split(",")]  # a number, or --bounds' -0.8,-0.8,...
             except ValueError:
                 pass
             else:
@@ -163,6 +173,13 @@ def load_matrix(path: str) -> np.ndarray:
     import numpy as np
 
     source = Path(path)
+    with contextlib.suppress(OSError, UnicodeDecodeError):
+        head = source.read_text()[:100_000] if source.suffix != ".npy" else ""
+        if source.suffix == ".toml" or "CA_ROTOR_COUNT" in head or "add_motor" in head:
+            raise UsageError(
+                f"--effectiveness {path}: a vehicle file, PX4 airframe or ArduSub script, not a matrix; "
+                "pass it as --vehicle FILE"
+            )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # numpy's "input contained no data": an error below
         try:
@@ -221,6 +238,94 @@ def output_directory(path: str) -> Path:
 
 def _effectiveness_argument(parser: argparse.ArgumentParser, **options: Any) -> None:
     parser.add_argument("--effectiveness", metavar="FILE", help=f"{EFFECTIVENESS_FORMAT}", **options)
+
+
+def _vehicle_option(
+    parser: argparse.ArgumentParser | argparse._MutuallyExclusiveGroup, **options: Any
+) -> None:
+    parser.add_argument("--vehicle", metavar="NAME|FILE", help=VEHICLE_FORMAT, **options)
+
+
+def load_vehicle(text: str) -> VehicleDescription:
+    """``--vehicle NAME|FILE`` read (``plant.vehicle_file.resolve``); a bad one is a one-line UsageError
+    naming the option, the key and the valid choices."""
+    from plant.vehicle_file import VehicleFileError, resolve
+
+    try:
+        return resolve(text)
+    except VehicleFileError as exc:
+        raise UsageError(f"--vehicle {exc}") from None
+
+
+def bound_value(text: str) -> float | tuple[float, ...]:
+    """One bound: a number for every thruster, or one number per thruster separated by commas."""
+    values = tuple(number(part) for part in text.split(","))
+    return values[0] if len(values) == 1 else values
+
+
+def _bounds_argument(parser: argparse.ArgumentParser, applies: str) -> None:
+    parser.add_argument(
+        "--bounds",
+        nargs=2,
+        type=bound_value,
+        metavar=("LOWER", "UPPER"),
+        help=f"normalised thrust bounds of {applies}: each a number or m comma-separated numbers, "
+        "lower < 0 < upper (default -1 1, or the vehicle's)",
+    )
+
+
+def checked_bounds(bounds: Sequence[object], thrusters: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """``--bounds`` checked against ``thrusters`` (``allocators.validation.check_bounds``), as tuples."""
+    from allocators.validation import check_bounds
+
+    try:
+        lower, upper = check_bounds(tuple(bounds), thrusters)
+    except ValueError as exc:
+        raise UsageError(f"--bounds: {exc}") from None
+    return tuple(lower.tolist()), tuple(upper.tolist())
+
+
+def _kind(default: Any) -> tuple[tuple[type, ...], str] | None:
+    """The types an option with ``default`` takes, and their name (``None``: any)."""
+    if isinstance(default, bool):
+        return (bool,), "True or False"
+    if isinstance(default, int):
+        return (int,), "an integer"
+    if isinstance(default, float):
+        return (int, float), "a number"
+    kinds: dict[type, str] = {
+        str: "a string",
+        dict: "a dict such as {'key': 1}",
+        tuple: "a tuple such as (1, 2)",
+    }
+    for kind, name in kinds.items():
+        if isinstance(default, kind):
+            return ((tuple, list) if kind is tuple else (kind,)), name
+    return None
+
+
+def checked_options(name: str, texts: Sequence[str]) -> dict[str, Any]:
+    """``--option KEY=VALUE`` of allocator ``name``: each key one the allocator takes and each value of
+    its default's type, else a one-line UsageError naming the option and the valid choices."""
+    from allocators.registry import options as registry_options
+
+    valid = registry_options(name)
+    chosen: dict[str, Any] = {}
+    for text in texts:
+        key, value = parse_option(text)
+        if key not in valid:
+            raise UsageError(
+                f"--option {key}: {name} does not take the option {key!r}; valid options: {', '.join(valid)}"
+            )
+        kind = _kind(valid[key])
+        if kind is not None and (
+            (isinstance(value, bool) and bool not in kind[0]) or not isinstance(value, kind[0])
+        ):
+            raise UsageError(
+                f"--option {text}: {key} takes {kind[1]} (default {valid[key]!r}), got {value!r}"
+            )
+        chosen[key] = value
+    return chosen
 
 
 # -- list / describe -------------------------------------------------------------------------------------
@@ -306,10 +411,20 @@ def _allocate_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--allocator", default="linf", help="registered name (default: linf)")
     parser.add_argument(
-        "--option", action="append", default=[], metavar="KEY=VALUE", help="allocator option (repeatable)"
+        "--option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="allocator option (repeatable; auv-alloc describe NAME lists them)",
     )
-    _effectiveness_argument(parser)
-    parser.epilog = f"--effectiveness FILE: {EFFECTIVENESS_FORMAT}. Default: Odin's B (Eq. 12)."
+    layout = parser.add_mutually_exclusive_group()
+    _vehicle_option(layout)
+    layout.add_argument("--effectiveness", metavar="FILE", help=EFFECTIVENESS_FORMAT)
+    _bounds_argument(parser, "the thrusters")
+    parser.epilog = (
+        f"--vehicle NAME|FILE: {VEHICLE_FORMAT}. --effectiveness FILE: {EFFECTIVENESS_FORMAT}. "
+        "Default: Odin's B (Eq. 12)."
+    )
 
 
 @subcommand("allocate", "allocate one demand and print the thrust", _allocate_arguments)
@@ -320,8 +435,22 @@ def allocate(args: argparse.Namespace) -> int:
     import allocators
     from benchmarks.markdown import cell_text
 
-    effectiveness = None if args.effectiveness is None else load_matrix(args.effectiveness)
-    options = dict(parse_option(text) for text in args.option)
+    check_names([args.allocator])
+    options = checked_options(args.allocator, args.option)
+    effectiveness: np.ndarray | None = None
+    bounds: object = None
+    if args.vehicle is not None:
+        vehicle = load_vehicle(args.vehicle)
+        effectiveness, bounds = vehicle.effectiveness, vehicle.bounds
+    elif args.effectiveness is not None:
+        effectiveness = load_matrix(args.effectiveness)
+    if args.bounds is not None:
+        if "bounds" in options:
+            raise UsageError("--bounds and --option bounds=...: give the bounds once")
+        thrusters = 4 if effectiveness is None else np.shape(effectiveness)[1]
+        bounds = checked_bounds(args.bounds, thrusters)
+    if bounds is not None and "bounds" not in options:
+        options["bounds"] = bounds
     allocator = allocators.create(args.allocator, effectiveness, **options)
     allocation = allocator.allocate(args.demand, args.weights)
     warm = [allocator.allocate(args.demand, args.weights).solve_time for _ in range(WARM_CALLS)]
@@ -372,6 +501,8 @@ def _bench_arguments(parser: argparse.ArgumentParser) -> None:
         "--seed", type=non_negative_integer, default=0, help="seed of the random cases (default 0)"
     )
     _effectiveness_argument(parser, nargs="+", default=[])
+    _bounds_argument(parser, "the --effectiveness layouts")
+    _vehicle_option(parser, nargs="+", default=[])
     parser.add_argument("--jobs", type=positive_integer, help="worker processes (default: all cores)")
     parser.add_argument(
         "--scheduler", metavar="ADDR", help="Dask distributed scheduler, e.g. tcp://host:8786 (extra: [dask])"
@@ -379,7 +510,27 @@ def _bench_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resume", action="store_true", help="reuse the chunks already in DIR")
     parser.add_argument("--no-plots", dest="plots", action="store_false", help="skip the figures")
     parser.add_argument("--out", metavar="DIR", required=True, help="results directory")
-    parser.epilog = f"--effectiveness FILE ...: extra layouts next to Odin's, each {EFFECTIVENESS_FORMAT}."
+    parser.epilog = (
+        f"--effectiveness FILE ...: extra layouts next to Odin's, each {EFFECTIVENESS_FORMAT}. "
+        f"--vehicle NAME|FILE ...: extra layouts with their own bounds, each {VEHICLE_FORMAT}. "
+        "The reported wall time counts building the cases and allocating them."
+    )
+
+
+def available(names: Sequence[str]) -> tuple[list[str], list[str]]:
+    """(the allocators of ``names`` that can be built here, one note per allocator whose optional
+    backend is missing)."""
+    import allocators
+
+    usable, notes = [], []
+    for name in names:
+        try:
+            allocators.create(name)
+        except ImportError as exc:
+            notes.append(f"skipping {name}: {' '.join(str(exc).split())}")
+        else:
+            usable.append(name)
+    return usable, notes
 
 
 @subcommand("bench", "run the allocator benchmark and summarise it", _bench_arguments)
@@ -389,22 +540,35 @@ def bench(args: argparse.Namespace) -> int:
 
     import allocators
     from benchmarks import files, runner, summary
-    from benchmarks.cases import ODIN, build_cases
+    from benchmarks.cases import ODIN, Layout, build_cases
     from benchmarks.markdown import markdown_table, with_units
 
     names = args.allocators or allocators.names()
     check_names(names)
-    cases = build_cases((ODIN, *map(load_layout, args.effectiveness)), seed=args.seed)
-    if args.cases:
-        cases = cases.select(args.cases)
-        if not len(cases):
-            raise UsageError(f"no case id matches {' '.join(args.cases)}")
+    names, notes = available(names)
+    for note in notes:
+        print(f"auv-alloc bench: {note}", file=sys.stderr)
+    if not names:
+        raise UsageError("no allocator of --allocators can run here (see the notes above)")
+    layouts = [load_layout(path) for path in args.effectiveness]
+    if args.bounds is not None:
+        layouts = [Layout(x.name, x.effectiveness, checked_bounds(args.bounds, x.thrusters)) for x in layouts]
+    for text in args.vehicle:
+        vehicle = load_vehicle(text)
+        if vehicle.name != ODIN.name:  # Odin's cases are always there
+            bounds = (tuple(vehicle.bounds[0].tolist()), tuple(vehicle.bounds[1].tolist()))
+            layouts.append(Layout(vehicle.name, vehicle.effectiveness, bounds))
     if args.scheduler is not None:
         runner.require_dask()
     if args.plots:
         from benchmarks import plots  # noqa: F401  (without matplotlib: the install hint, before any work)
-    out = output_directory(args.out)
     start = time.perf_counter()
+    cases = build_cases((ODIN, *layouts), seed=args.seed, progress=True)
+    if args.cases:
+        cases = cases.select(args.cases)
+        if not len(cases):
+            raise UsageError(f"no case id matches {' '.join(args.cases)}")
+    out = output_directory(args.out)
     sweep = runner.run(
         cases, names, jobs=args.jobs, scheduler=args.scheduler, results_dir=out, resume=args.resume
     )
@@ -414,7 +578,7 @@ def bench(args: argparse.Namespace) -> int:
         print(f"wrote {path}")
     print(
         f"{len(sweep.results)} rows, {len(sweep.computed)} chunks computed, {len(sweep.reused)} reused, "
-        f"wall time {wall:.1f} s; results in {out}"
+        f"wall time {wall:.1f} s (building the cases and allocating them); results in {out}"
     )
     return 0
 
@@ -425,7 +589,7 @@ def bench(args: argparse.Namespace) -> int:
 def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
     import controllers
     from auv_alloc import experiments
-    from closedloop import scenarios
+    from closedloop import conditions, scenarios
     from plant import vehicles
 
     parser.add_argument(
@@ -446,8 +610,18 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
         help="default: cascaded on circle / sinusoid, all four on comparison; 6 DOF: cascaded, and "
         f"cascaded and pid on a healthy twin (valid there: {', '.join(six_dof)})",
     )
+    _vehicle_option(parser)
     parser.add_argument(
-        "--vehicle", choices=vehicles.names(), help="default: the scenario's own (one of the same DOFs)"
+        "--conditions", choices=conditions.names(), help="water, sensors and thrusters (default: ideal)"
+    )
+    parser.add_argument(
+        "--fault-knowledge",
+        choices=("true", "estimated"),
+        default="true",
+        help="what the runs with FA are told of the faults: the true weights (default) or the estimator's",
+    )
+    parser.add_argument(
+        "--seed", type=non_negative_integer, default=0, help="seed of every random source (default 0)"
     )
     parser.add_argument(
         "--rate-box",
@@ -457,39 +631,72 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
     )
     runs = parser.add_mutually_exclusive_group()
     runs.add_argument("--no-fa", dest="accommodated", action="store_false", help="only the run without FA")
+    studies = "; ".join(
+        f"{name}: {', '.join(study.accommodating)}" for name, study in experiments.STUDIES.items()
+    )
     runs.add_argument(
         "--compare",
         action="store_true",
-        help=f"with FA through each of {', '.join(experiments.COMPARED_ALLOCATORS)}",
+        help=f"with FA through each accommodating allocator of the scenario's vehicle ({studies})",
     )
     parser.add_argument(
         "--duration", type=positive_number, metavar="S", help="seconds (default: the paper's)"
     )
     parser.add_argument("--jobs", type=positive_integer, help="worker processes (default: all cores)")
+    parser.add_argument("--no-plots", dest="plots", action="store_false", help="skip the figures")
     parser.add_argument("--out", metavar="DIR", required=True, help="output directory")
+    parser.epilog = (
+        f"--vehicle NAME|FILE: {VEHICLE_FORMAT}; a file needs a [rigid_body] and the scenario's DOFs "
+        "and thruster count (the Heavy's scenarios: 6 DOF, 8 thrusters)."
+    )
 
 
 @subcommand("simulate", "a Sec. 5 or 6-DOF scenario: time series, metrics, figures", _simulate_arguments)
 def simulate(args: argparse.Namespace) -> int:
     """Run one scenario's figure runs on its vehicle; write their CSVs, metrics and figures; print the
     metrics (:mod:`auv_alloc.experiments`, the same path for every vehicle)."""
+    from dataclasses import replace
+
     from auv_alloc import experiments
     from auv_alloc.runs import by_label, simulate_runs
     from benchmarks.markdown import markdown_table
+    from plant import vehicles
 
-    specs = experiments.figure_runs(
-        args.scenario,
-        allocator=args.allocator,
-        controller=args.controller,
-        accommodated=args.accommodated,
-        compare=args.compare,
-        duration=args.duration,
-        rate_box=args.rate_box,
-        vehicle=args.vehicle,
-    )
-    out = output_directory(args.out)
-    runs = by_label(specs, simulate_runs(specs, args.jobs, progress=True))
-    written = experiments.write_scenario(args.scenario, runs, out)
+    chosen = None if args.vehicle is None else load_vehicle(args.vehicle)
+    if chosen is not None and chosen.vehicle is None:
+        raise UsageError(
+            f"--vehicle {args.vehicle}: allocation only (no [rigid_body]); simulate needs a vehicle with a "
+            f"rigid body: {', '.join(vehicles.names())} or a vehicle file with [rigid_body]"
+        )
+    own = None if chosen is None or args.vehicle in vehicles.names() else chosen.vehicle
+    with contextlib.ExitStack() as stack:
+        if own is not None:  # known by name while its runs are planned and drawn
+            stack.enter_context(vehicles.registered(own))
+        specs = experiments.figure_runs(
+            args.scenario,
+            allocator=args.allocator,
+            controller=args.controller,
+            accommodated=args.accommodated,
+            compare=args.compare,
+            duration=args.duration,
+            rate_box=args.rate_box,
+            vehicle=None if chosen is None else chosen.name,
+        )
+        specs = tuple(
+            replace(
+                spec,
+                vehicle=own or spec.vehicle,  # the Vehicle itself travels to the worker processes
+                conditions=args.conditions,
+                seed=args.seed,
+                fault_knowledge=args.fault_knowledge if spec.accommodating else spec.fault_knowledge,
+            )
+            for spec in specs
+        )
+        if args.plots:
+            from closedloop import plots  # noqa: F401  (without matplotlib: the install hint, before any work)
+        out = output_directory(args.out)
+        runs = by_label(specs, simulate_runs(specs, args.jobs, progress=True))
+        written = experiments.write_scenario(args.scenario, runs, out, draw=args.plots)
     print(markdown_table(experiments.console_table(args.scenario, runs), digits=3))
     for path in written:
         print(f"wrote {path}")
@@ -649,6 +856,73 @@ def campaign(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- vehicle show ------------------------------------------------------------------------------------------
+
+
+def _vehicle_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("action", choices=("show",), help="show: print what was read")
+    parser.add_argument("source", metavar="NAME|FILE", help=VEHICLE_FORMAT)
+
+
+@subcommand(
+    "vehicle", "read a vehicle (name or file) and print its B, bounds and attainable set", _vehicle_arguments
+)
+def vehicle_show(args: argparse.Namespace) -> int:
+    """What ``auv-alloc vehicle show NAME|FILE`` prints: the vehicle's B, bounds, force scale, the facet
+    count of its attainable set and how far that set reaches along each axis, healthy and with the worst
+    single dead thruster (the margins, in normalised units: 1 is the axis's full force of Eq. 11)."""
+    import numpy as np
+    import pandas as pd
+
+    import allocators
+    from benchmarks.markdown import markdown_table
+
+    vehicle = load_vehicle(args.source)
+    lower, upper = vehicle.bounds
+    m = vehicle.effectiveness.shape[1]
+    kind = "allocation only (no [rigid_body])" if vehicle.allocation_only else "simulatable (rigid body)"
+    print(f"vehicle    {vehicle.name}: {vehicle.description or '(no description)'}")
+    print(f"source     {vehicle.source}")
+    print(f"model      {kind}; {len(vehicle.axes)} DOF ({', '.join(vehicle.axes)}) x {m} thrusters")
+    if vehicle.thrusters is not None:
+        model = vehicle.thrusters.model
+        print(
+            f"thrusters  {model.forward_max:g} N forward, {model.reverse_max:g} N reverse, lag "
+            f"{model.time_constant:g} s, rate limit {model.rate_limit:g} /s, dead band {model.dead_band:g}"
+        )
+    if vehicle.vehicle is not None:
+        scale = ", ".join(
+            f"{a} {f:.4g}" for a, f in zip(vehicle.axes, vehicle.vehicle.force_scale, strict=True)
+        )
+        print(f"force      per normalised unit: {scale} (N, N m)")
+    print(f"B          ({vehicle.effectiveness.shape[0]}, {m}), rows normalised as Eq. 12:")
+    with np.printoptions(precision=4, suppress=True, linewidth=110):
+        for axis, row in zip(vehicle.axes, vehicle.effectiveness, strict=True):
+            print(f"  {axis}  {row}")
+        print(f"bounds     lower {lower}\n           upper {upper}")
+    healthy = allocators.attainable(vehicle.effectiveness, None, vehicle.bounds)
+    facets = (
+        "more than MAX_FACETS (gauged by LP)" if healthy.facets is None else healthy.facets.normals.shape[0]
+    )
+    print(f"facets     {facets} (attainable set, healthy)")
+    directions = np.vstack([np.eye(len(vehicle.axes)), -np.eye(len(vehicle.axes))])
+    dead = [
+        allocators.attainable(vehicle.effectiveness, np.where(np.arange(m) == i, 0.0, 1.0), vehicle.bounds)
+        for i in range(m)
+    ]
+    reach = 1.0 / np.asarray(healthy.gauge(directions))
+    worst = np.min([1.0 / np.asarray(one.gauge(directions)) for one in dead], axis=0)
+    k = len(vehicle.axes)
+    rows = [
+        {"axis": axis, "+ healthy": reach[j], "- healthy": reach[k + j], "+ one dead (worst)": worst[j],
+         "- one dead (worst)": worst[k + j]}
+        for j, axis in enumerate(vehicle.axes)
+    ]  # fmt: skip
+    print("attainable margins: the largest demand along each axis that some thrust within the bounds meets")
+    print(markdown_table(pd.DataFrame(rows), digits=3))
+    return 0
+
+
 # -- entry point ---------------------------------------------------------------------------------------------
 
 
@@ -656,11 +930,16 @@ def campaign(args: argparse.Namespace) -> int:
 
 
 def _vehicle_argument(parser: argparse.ArgumentParser) -> None:
+    _vehicle_option(parser, required=True)
+
+
+def firmware_layout(text: str) -> FirmwareLayout:
+    """``--vehicle NAME|FILE`` as ``auv_alloc.firmware`` compares and exports it."""
     from auv_alloc import firmware
 
-    parser.add_argument(
-        "--vehicle", required=True, choices=firmware.names(), help="the vehicle or ArduSub frame"
-    )
+    if text in firmware.names():
+        return firmware.layout(text)
+    return firmware.described(load_vehicle(text))
 
 
 #: The most demands ``compare-firmware`` draws (a choice: 1e7 rows of 6 DOFs and 8 thrusters need ~2 GB).
@@ -695,14 +974,15 @@ def compare_firmware(args: argparse.Namespace) -> int:
     """Print the scores of :func:`auv_alloc.firmware.compare`; with ``--out`` write them and the figure."""
     from auv_alloc import firmware
 
+    spec = firmware_layout(args.vehicle)
     out = None if args.out is None else output_directory(args.out)
-    comparison = firmware.compare(args.vehicle, args.demands, args.seed)
+    comparison = firmware.compare(spec, args.demands, args.seed)
     print(comparison.describe())
     print(comparison.table.to_string(float_format=lambda value: f"{value:.3f}"))
     if out is not None:
         table_path, figure_path = out / "firmware_loss.csv", out / "firmware_slices.png"
         comparison.table.to_csv(table_path)
-        firmware.figure(args.vehicle).savefig(figure_path, dpi=120)
+        firmware.figure(spec).savefig(figure_path, dpi=120)
         print(f"wrote {table_path}\nwrote {figure_path}")
     return 0
 
@@ -721,18 +1001,18 @@ def _export_arguments(parser: argparse.ArgumentParser) -> None:
 )
 def export_vehicle(args: argparse.Namespace) -> int:
     """Write the files of ``--format`` for ``--vehicle`` and say what each is for."""
-    from auv_alloc import export, firmware
-    from plant import vehicles
+    from auv_alloc import export
 
     if args.format == "c" and args.allocator != "linf":
         raise UsageError(f"--allocator {args.allocator}: only linf has an explicit map to export as C")
-    if args.format == "px4-params" and args.vehicle not in vehicles.names():
+    vehicle = load_vehicle(args.vehicle)
+    if args.format == "px4-params" and vehicle.thrusters is None:
         raise UsageError(
             f"--vehicle {args.vehicle}: ArduSub's frames have factor tables, not the geometry PX4 needs"
         )
+    spec = firmware_layout(args.vehicle)
     out = output_directory(args.out)
-    spec = firmware.layout(args.vehicle)
-    stem = args.vehicle.replace("-", "_")
+    stem = spec.name.replace("-", "_")
     if args.format == "c":
         flat = export.flatten(spec.effectiveness, spec.bounds)
         files: dict[str, str] = {}
@@ -749,12 +1029,13 @@ def export_vehicle(args: argparse.Namespace) -> int:
             f"build the test harness: gcc -std=c99 -O2 -o harness {stem}_linf_f64_harness.c {stem}_linf_f64.c"
         )
     elif args.format == "px4-params":
-        files = {f"{stem}.params": export.px4_params(vehicles.get(args.vehicle).thrusters, args.vehicle)}
+        assert vehicle.thrusters is not None  # checked above
+        files = {f"{stem}.params": export.px4_params(vehicle.thrusters, spec.name)}
     else:
         from allocators.ardusub import derived_factors
 
         table = derived_factors(spec.effectiveness) if spec.factors is None else spec.factors
-        files = {f"{stem}.lua": export.ardusub_lua(export.ardusub_factors(table, spec.axes), args.vehicle)}
+        files = {f"{stem}.lua": export.ardusub_lua(export.ardusub_factors(table, spec.axes), spec.name)}
     for path in export.write(files, out):
         print(f"wrote {path}")
     return 0

@@ -48,7 +48,6 @@ from benchmarks.files import write_benchmark
 from benchmarks.markdown import cell_text, markdown_table, with_units
 from benchmarks.runner import worker_count
 from closedloop import metrics, scenarios
-from closedloop import plots as figures
 from closedloop.schema import Columns
 from plant import vehicles
 from plant.parameters import ODIN
@@ -265,9 +264,12 @@ def paper_console(table: pd.DataFrame, duration: float, window: float = 20.0) ->
     )
 
 
-def write_scenario(scenario: str, runs: Runs, directory: str | Path, *, series: bool = True) -> list[Path]:
-    """``<slug(label)>.csv`` per run (``series``), ``metrics.csv`` (:func:`scenario_table`) and the
-    scenario's figures (``closedloop.plots.scenario_figures``: Figs. 9-15, or the 6-DOF four)."""
+def write_scenario(
+    scenario: str, runs: Runs, directory: str | Path, *, series: bool = True, draw: bool = True
+) -> list[Path]:
+    """``<slug(label)>.csv`` per run (``series``), ``metrics.csv`` (:func:`scenario_table`) and, with
+    ``draw``, the scenario's figures (``closedloop.plots.scenario_figures``: Figs. 9-15, or the 6-DOF
+    four; matplotlib is needed only then)."""
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     written = []
@@ -279,6 +281,10 @@ def write_scenario(scenario: str, runs: Runs, directory: str | Path, *, series: 
     path = out / "metrics.csv"
     scenario_table(scenario, runs).to_csv(path, index=False)
     written.append(path)
+    if not draw:
+        return written
+    from closedloop import plots as figures  # matplotlib, the optional 'plots' extra, only when drawing
+
     return written + figures.scenario_figures(scenario, runs, out)
 
 
@@ -336,8 +342,8 @@ def _row(run: pd.DataFrame) -> dict[str, object]:
         "vehicle": run.attrs["vehicle"],
         "dt_s": float(run.attrs["dt"]),
         "window": f"t >= {found['window_start']:g} s",
-        "sensing": "ideal",
-        "seed": 0,
+        "sensing": str(run.attrs["conditions"]),
+        "seed": run.attrs["seed"],
         "wall_time_s": float(run.attrs.get("wall_time", math.nan)),
     }
 
@@ -655,6 +661,8 @@ def index_markdown(
         f'> "{TABLES_CLAIM}" (Sec. 4.3)',
         "",
     ]
+    from closedloop import plots as figures
+
     for scenario, scenario_runs in runs.items():
         produced = {path.name: path for path in files if path.parent.name == scenario}
         lines += [f"## {SECTIONS[scenario]}", "", scenarios.get(scenario).description + ".", ""]
@@ -860,6 +868,8 @@ def reproduce(
     allocator); ``jobs`` worker processes (default: all cores) run the closed-loop runs and the benchmark.
     ``progress`` shows progress bars on stderr (closed-loop runs, then benchmark cases).
     """
+    from closedloop import plots as figures
+
     start = time.perf_counter()
     out = Path(directory)
     plan = {s: figure_runs(s, compare=s != "comparison", duration=duration) for s in figures.PAPER_FIGURES}

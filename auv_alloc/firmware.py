@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 import allocators
-from plant import frames, vehicles
+from plant import frames, vehicle_file, vehicles
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -76,12 +76,12 @@ def names() -> list[str]:
 
 
 def layout(name: str) -> FirmwareLayout:
-    """The layout called ``name`` (see :func:`names`).
+    """The layout called ``name`` (see :func:`names`), or of the vehicle file ``name`` (:func:`described`).
 
     Raises
     ------
-    KeyError
-        For an unknown name; the message lists the known ones.
+    VehicleFileError
+        For a name that is neither known nor a readable vehicle file; the message lists the known names.
     """
     if name.startswith("ardusub-") and name.removeprefix("ardusub-") in frames.ARDUSUB_FRAMES:
         frame = frames.from_ardusub(name.removeprefix("ardusub-"))
@@ -90,7 +90,7 @@ def layout(name: str) -> FirmwareLayout:
             f"ArduSub frame {frame.name}: the effectiveness its factor table implies",
         )  # fmt: skip
     if name not in vehicles.names():
-        raise KeyError(f"unknown vehicle {name!r}; valid names: {', '.join(names())}")
+        return described(vehicle_file.resolve(name))  # a file; VehicleFileError naming the valid names
     vehicle = vehicles.get(name)
     if name == "bluerov2-heavy":  # ArduSub's vectored-6DOF motor order and directions (its docstring)
         frame = frames.from_ardusub("vectored-6dof")
@@ -101,6 +101,17 @@ def layout(name: str) -> FirmwareLayout:
     return FirmwareLayout(
         name, vehicle.effectiveness, vehicle.bounds, vehicle.axes, None, "auto",
         f"{name} geometry, ArduSub table derived from B",
+    )  # fmt: skip
+
+
+def described(vehicle: vehicle_file.VehicleDescription) -> FirmwareLayout:
+    """The layout of a vehicle read from a file (``plant.vehicle_file``): its B and bounds, and its ArduSub
+    table if the file gives one (else one is derived from B)."""
+    frame = vehicle.frame
+    return FirmwareLayout(
+        vehicle.name, vehicle.effectiveness, vehicle.bounds, vehicle.axes,
+        None if frame is None else frame.axis_factors, "auto" if frame is None else frame.mixing,
+        f"{vehicle.name} ({vehicle.source})" + (", ArduSub table derived from B" if frame is None else ""),
     )  # fmt: skip
 
 

@@ -6,8 +6,8 @@
   costliest first, :func:`expected_cost`);
 * :func:`by_label`, :func:`slug`: label -> run, and a file-safe name for a label.
 
-Runs are deterministic (``closedloop.simulate``: seed 0 by default), so the pool changes the wall time
-only.
+Runs are deterministic (``closedloop.simulate`` seeded by ``RunSpec.seed``, 0 by default), so the pool
+changes the wall time only.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from tqdm import tqdm
 
 from benchmarks.runner import worker_count
 from closedloop import scenarios, simulate
+from plant.vehicles import Vehicle
 
 
 @dataclass(frozen=True)
@@ -37,8 +38,9 @@ class RunSpec:
     fault_knowledge: str = "true"
     rate_box: bool = False
     duration: float | None = None  # None: the scenario's own
-    vehicle: str | None = None  # None: the scenario's own
+    vehicle: str | Vehicle | None = None  # None: the scenario's own; a Vehicle, e.g. from a vehicle file
     conditions: str | None = None  # None: ideal
+    seed: int = 0  # seeds every random source of the run (closedloop.simulate)
 
     @property
     def accommodating(self) -> bool:
@@ -58,6 +60,7 @@ def simulate_run(spec: RunSpec) -> pd.DataFrame:
         fault_knowledge=spec.fault_knowledge,
         duration=spec.duration,
         rate_box=spec.rate_box,
+        seed=spec.seed,
     )
     run.attrs.update(label=spec.label, wall_time=time.perf_counter() - start)
     return run

@@ -22,12 +22,13 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from tqdm import tqdm
 
 from allocators import ODIN_EFFECTIVENESS
 from allocators.base import Shaped
-from allocators.exact import attainable
+from allocators.exact import Attainable, attainable
 from allocators.rank import Decomposition
-from allocators.validation import check_effectiveness
+from allocators.validation import check_bounds, check_effectiveness
 from benchmarks.paper import PUBLISHED
 
 #: linf optima up to 1 + ATTAINABLE_SLACK count as attainable (boundary demands sit at 1 +- round-off).
@@ -36,13 +37,21 @@ ATTAINABLE_SLACK = 1e-9
 
 @dataclass(frozen=True, eq=False)
 class Layout(Shaped):
-    """A named effectiveness matrix B (k DOFs x m thrusters, normalised as Eq. 12)."""
+    """A named effectiveness matrix B (k DOFs x m thrusters, normalised as Eq. 12) and its thrust bounds.
+
+    ``bounds`` (lower, upper), each a scalar or one value per thruster with lower < 0 < upper; ``None``
+    is the allocators' default (-1, 1). The cases' t* and every allocator of the benchmark use them.
+    """
 
     name: str
     effectiveness: np.ndarray = field(repr=False)
+    bounds: tuple[tuple[float, ...], tuple[float, ...]] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "effectiveness", check_effectiveness(self.effectiveness))
+        if self.bounds is not None:
+            lower, upper = check_bounds(self.bounds, self.thrusters)
+            object.__setattr__(self, "bounds", (tuple(lower.tolist()), tuple(upper.tolist())))
 
 
 ODIN = Layout("odin", ODIN_EFFECTIVENESS)
@@ -62,7 +71,7 @@ class Case:
 
     @property
     def attainable(self) -> bool:
-        """Some thrust within the bounds |T_i| <= 1 delivers the demand exactly."""
+        """Some thrust within the layout's bounds (default |T_i| <= 1) delivers the demand exactly."""
         return self.linf_optimum <= 1.0 + ATTAINABLE_SLACK
 
 
@@ -125,13 +134,22 @@ def grid_demands(dofs: int, span: float, points: int) -> np.ndarray:
     return grid[np.any(grid != 0.0, axis=1)]
 
 
-def boundary_demands(layout: Layout, weights: np.ndarray, rng: np.random.Generator, count: int) -> np.ndarray:
-    """``count`` random directions in the range of B W, each scaled so that t* = 1 (Eq. 21)."""
+def boundary_demands(
+    layout: Layout,
+    weights: np.ndarray,
+    rng: np.random.Generator,
+    count: int,
+    reachable: Attainable | None = None,
+) -> np.ndarray:
+    """``count`` random directions in the range of B W, each scaled so that t* = 1 (Eq. 21);
+    ``reachable``: the attainable set of (B, W, the layout's bounds) if already built."""
     basis = Decomposition(layout.effectiveness * weights).range_basis
     if basis.shape[1] == 0:
         return np.empty((0, layout.dofs))
     directions = rng.standard_normal((count, basis.shape[1])) @ basis.T
-    return directions / np.asarray(attainable(layout.effectiveness, weights).gauge(directions))[:, None]
+    if reachable is None:
+        reachable = attainable(layout.effectiveness, weights, layout.bounds)
+    return directions / np.asarray(reachable.gauge(directions))[:, None]
 
 
 def build_cases(
@@ -145,43 +163,79 @@ def build_cases(
     random_span: float = 0.5,
     boundary: int = 10,
     beyond: float = 1.2,
+    progress: bool = False,
 ) -> CaseSet:
-    """The benchmark set: for each layout, fault pattern and demand family, one :class:`Case`."""
+    """The benchmark set: for each layout, fault pattern and demand family, one :class:`Case`.
+
+    The attainable set of each (layout, fault) is built once and gauges all of its demands at once (a
+    6 x 8 layout's set costs about 0.1 s to build, its gauge microseconds per demand); ``progress``
+    shows a bar on stderr, one tick per (layout, fault).
+    """
     layouts = tuple(layouts)
     names = [layout.name for layout in layouts]
     if len(set(names)) != len(names):
         raise ValueError(f"layout names must be unique, got {names}")
+    patterns = [(layout, fault_patterns(layout, seed, random_faults)) for layout in layouts]
     cases: list[Case] = []
-    for layout in layouts:
-        grid = grid_demands(layout.dofs, grid_span, grid_points)
-        for fault, weight_tuple in fault_patterns(layout, seed, random_faults).items():
-            weights = np.array(weight_tuple)
-            label = f"{layout.name}/{fault}"
-            on_boundary = boundary_demands(layout, weights, _rng(seed, f"{label}/boundary"), boundary)
-            families = {
-                "grid": grid,
-                "random": _rng(seed, f"{label}/random").uniform(
-                    -random_span, random_span, (random_demands, layout.dofs)
-                ),
-                "boundary": on_boundary,
-                "beyond": beyond * on_boundary,
-            }
-            for kind, demands in families.items():
-                for i, demand in enumerate(demands):
-                    cases.append(_case(layout, fault, weights, f"{kind}-{i:03d}", kind, demand))
-            for table in PUBLISHED:
-                if table.weights == weight_tuple and len(table.demand) == layout.dofs:
-                    cases.append(_case(layout, fault, weights, "paper", "paper", np.array(table.demand)))
+    with tqdm(
+        total=sum(len(faults) for _, faults in patterns), desc="building cases", unit="fault",
+        disable=not progress, leave=False,
+    ) as bar:  # fmt: skip
+        for layout, faults in patterns:
+            grid = grid_demands(layout.dofs, grid_span, grid_points)
+            for fault, weight_tuple in faults.items():
+                cases += _fault_cases(layout, fault, weight_tuple, grid, seed, random_demands, random_span,
+                                      boundary, beyond)  # fmt: skip
+                bar.update()
     return CaseSet(layouts, tuple(cases))
 
 
-def _case(layout: Layout, fault: str, weights: np.ndarray, name: str, kind: str, demand: np.ndarray) -> Case:
-    return Case(
-        id=f"{layout.name}/{fault}/{name}",
-        layout=layout.name,
-        fault=fault,
-        kind=kind,
-        demand=tuple(float(x) for x in demand),
-        weights=tuple(float(w) for w in weights),
-        linf_optimum=float(attainable(layout.effectiveness, weights).gauge(demand)),
-    )
+def _fault_cases(
+    layout: Layout,
+    fault: str,
+    weight_tuple: tuple[float, ...],
+    grid: np.ndarray,
+    seed: int,
+    random_demands: int,
+    random_span: float,
+    boundary: int,
+    beyond: float,
+) -> list[Case]:
+    """Every case of one (layout, fault), gauged by one attainable set."""
+    weights = np.array(weight_tuple)
+    label = f"{layout.name}/{fault}"
+    reachable = attainable(layout.effectiveness, weights, layout.bounds)
+    on_boundary = boundary_demands(layout, weights, _rng(seed, f"{label}/boundary"), boundary, reachable)
+    families = {
+        "grid": grid,
+        "random": _rng(seed, f"{label}/random").uniform(
+            -random_span, random_span, (random_demands, layout.dofs)
+        ),
+        "boundary": on_boundary,
+        "beyond": beyond * on_boundary,
+    }
+    named = [
+        (f"{kind}-{i:03d}", kind, demand)
+        for kind, demands in families.items()
+        for i, demand in enumerate(demands)
+    ]
+    named += [
+        ("paper", "paper", np.array(table.demand))
+        for table in PUBLISHED
+        if table.weights == weight_tuple and len(table.demand) == layout.dofs
+    ]
+    if not named:
+        return []
+    optima = np.asarray(reachable.gauge(np.array([demand for _, _, demand in named])), dtype=float)
+    return [
+        Case(
+            id=f"{label}/{name}",
+            layout=layout.name,
+            fault=fault,
+            kind=kind,
+            demand=tuple(float(x) for x in demand),
+            weights=tuple(float(w) for w in weights),
+            linf_optimum=float(optimum),
+        )
+        for (name, kind, demand), optimum in zip(named, optima, strict=True)
+    ]

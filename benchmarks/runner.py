@@ -164,7 +164,10 @@ def run_chunk(chunk: Chunk) -> pd.DataFrame:
     (caches such as linf's per-fault plan are then warm, as in a running controller).
     """
     try:
-        allocator = allocators.create(chunk.allocator, chunk.layout.effectiveness, **dict(chunk.options))
+        bounds = {} if chunk.layout.bounds is None else {"bounds": chunk.layout.bounds}
+        allocator = allocators.create(
+            chunk.allocator, chunk.layout.effectiveness, **bounds, **dict(chunk.options)
+        )
     except Exception as exc:  # an allocator that cannot be built fails its chunk, not the sweep
         return conform(pd.DataFrame([failure(chunk.allocator, case, exc) for case in chunk.cases]))
     if chunk.warmup and chunk.cases:

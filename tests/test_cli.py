@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import itertools
 import re
+from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -384,7 +387,7 @@ def test_simulate_with_the_rate_box_and_a_healthy_twin(capsys, tmp_path):
         (["simulate", "helix", "--vehicle", "odin", "--out", "/tmp/unused"], "vehicle 'odin' has 3 DOF"),
         (
             ["simulate", "helix", "--vehicle", "nautilus", "--out", "/tmp/unused"],
-            "invalid choice: 'nautilus'",
+            "--vehicle nautilus: neither a vehicle name (odin, bluerov2-heavy",
         ),
         (["simulate", "helix", "--controller", "adaptive", "--out", "/tmp/unused"], "unknown controller"),
         (["simulate", "helix-healthy", "--no-fa", "--out", "/tmp/unused"], "has no fault"),
@@ -406,3 +409,229 @@ def test_an_npz_archive_named_npy_is_one_clear_line(capsys, tmp_path):
     assert cli.main(["allocate", "--demand", "0.1", "0.1", "0.1", "--effectiveness", str(archive)]) == 1
     error = capsys.readouterr().err
     assert "layout.npy: an .npz archive (of effectiveness), not one .npy array" in error
+
+
+# -- an own vehicle: --vehicle NAME|FILE, --bounds, vehicle show ------------------------------------------
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "vehicles"
+HEAVY_FILE = str(EXAMPLES / "bluerov2-heavy.toml")
+EIGHT_FILE = str(EXAMPLES / "six-dof-eight.toml")
+
+
+def fields_of(out: str) -> dict[str, str]:
+    return dict(line.split(maxsplit=1) for line in out.splitlines() if line.strip())
+
+
+def test_vehicle_show_prints_b_s_shape_bounds_and_the_facet_count_qhull_finds(capsys):
+    from scipy.spatial import ConvexHull
+
+    from plant import vehicles
+
+    code, out, err = run(capsys, "vehicle", "show", HEAVY_FILE)
+    assert code == 0, err
+    assert "B          (6, 8), rows normalised as Eq. 12:" in out
+    assert "simulatable (rigid body); 6 DOF (X, Y, Z, K, M, N) x 8 thrusters" in out
+    assert "lower [-0.781 -0.781" in out
+    # oracle: qhull's hull of the 2^8 corner images B c, its triangulated facets merged by hyperplane
+    heavy = vehicles.get("bluerov2-heavy")
+    lower, upper = heavy.bounds
+    corners = np.array(list(itertools.product(*zip(lower, upper, strict=True))))
+    hull = ConvexHull(corners @ heavy.effectiveness.T)
+    planes = np.unique(np.round(hull.equations, 9), axis=0).shape[0]
+    assert f"facets     {planes} (attainable set, healthy)" in out
+    # the margin along +Z: four vertical thrusters pushing 1 each give 4 * 0.25 = 1, along -Z 0.781
+    z_row = next(line for line in out.splitlines() if line.startswith("| Z "))
+    assert [cell.strip() for cell in z_row.split("|")[2:4]] == ["1", "0.781"]
+
+
+def test_vehicle_show_says_allocation_only_without_a_rigid_body(capsys):
+    code, out, _ = run(capsys, "vehicle", "show", EIGHT_FILE)
+    assert code == 0 and "allocation only (no [rigid_body])" in out and "B          (6, 8)" in out
+
+
+def test_allocate_on_the_heavy_s_file_answers_as_the_built_in_heavy(capsys):
+    demand = ["--demand", "0.2", "-0.1", "0.3", "0", "0.05", "0.1"]
+    answers = []
+    for vehicle in ("bluerov2-heavy", HEAVY_FILE):
+        code, out, err = run(capsys, "allocate", "--vehicle", vehicle, *demand)
+        assert code == 0, err
+        answers.append(fields_of(out))
+    built_in, from_file = answers
+    assert built_in["status"] == from_file["status"] == "optimal"
+    for key in ("thrust", "achieved"):  # printed to 6 digits; the two B differ by round-off (1e-17)
+        mine, theirs = (np.array(a[key].strip("[]").split(), dtype=float) for a in answers)
+        np.testing.assert_allclose(mine, theirs, rtol=1e-5, atol=1e-12)
+
+
+def test_allocate_honours_bounds_as_the_lp_oracle(capsys):
+    from scipy.optimize import linprog
+
+    from allocators import ODIN_EFFECTIVENESS
+
+    demand = np.array([0.2, 0.15, 0.1])
+    code, out, err = run(capsys, "allocate", "--demand", *map(str, demand), "--bounds", "-0.5", "1")
+    assert code == 0, err
+    assert fields_of(out)["status"] == "optimal"
+    thrust = np.array(fields_of(out)["thrust"].strip("[]").split(), dtype=float)
+    # oracle: HiGHS, min t s.t. B T = tau, -0.5 t <= T <= t
+    n = 4
+    lp = linprog(
+        np.r_[np.zeros(n), 1.0],
+        A_ub=np.block([[np.eye(n), -np.ones((n, 1))], [-np.eye(n), -0.5 * np.ones((n, 1))]]),
+        b_ub=np.zeros(2 * n),
+        A_eq=np.c_[ODIN_EFFECTIVENESS, np.zeros(3)],
+        b_eq=demand,
+        bounds=[(None, None)] * n + [(0, None)],
+    )
+    assert np.max(np.maximum(thrust, -2 * thrust)) == pytest.approx(lp.x[-1], abs=2e-6)  # 6 digits printed
+    assert thrust.min() >= -0.5 - 1e-6
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["allocate", "--demand", "0.1", "--vehicle", "nautilus"],
+            "--vehicle nautilus: neither a vehicle name",
+        ),
+        (["allocate", "--demand", "0.1", "0", "0", "--bounds", "0.5", "1"], "--bounds: "),
+        (["allocate", "--demand", "0.1", "0", "0", "--bounds", "-1,-1", "1"], "--bounds: lower"),
+        (
+            ["allocate", "--demand", "0.1", "0", "0", "--bounds", "x", "1"],
+            "argument --bounds: expected a number",
+        ),
+        (
+            ["allocate", "--demand", "0.1", "0", "0", "--allocator", "hybrid", "--option", "iterations=1e8"],
+            "--option iterations=1e8: iterations takes an integer (default 100)",
+        ),
+        (
+            ["allocate", "--demand", "0.1", "0", "0", "--option", "colour=red"],
+            "valid options: bounds, tolerance",
+        ),
+        (["allocate", "--demand", "0.1", "--effectiveness", HEAVY_FILE], "pass it as --vehicle FILE"),
+        (
+            ["allocate", "--demand", "0.1", "--effectiveness", HEAVY_FILE, "--vehicle", "odin"],
+            "not allowed with argument",
+        ),
+        (["simulate", "helix", "--vehicle", EIGHT_FILE, "--out", "/tmp/unused"], "allocation only"),
+        (["simulate", "helix", "--conditions", "moon", "--out", "/tmp/unused"], "argument --conditions"),
+        (["simulate", "helix", "--fault-knowledge", "psychic", "--out", "/tmp/unused"], "--fault-knowledge"),
+        (["simulate", "helix", "--seed", "-2", "--out", "/tmp/unused"], "argument --seed"),
+        (["bench", "--vehicle", "/no/such.toml", "--out", "/tmp/unused"], "--vehicle /no/such.toml: neither"),
+        (["vehicle", "show", "nautilus"], "--vehicle nautilus: neither a vehicle name"),
+        (["vehicle", "frobnicate", "odin"], "invalid choice: 'frobnicate'"),
+        (
+            ["export", "--vehicle", "ardusub-vectored", "--format", "px4-params", "--out", "/tmp/u"],
+            "factor tables",
+        ),
+    ],
+)
+def test_a_bad_vehicle_option_is_one_line_naming_it(capsys, argv, message):
+    code, out, err = run(capsys, *argv)
+    assert code != 0 and out == ""
+    assert len(err.strip().splitlines()) == 1 and message in err, err
+    assert "Traceback" not in err
+
+
+def test_a_vehicle_file_with_a_bad_key_names_the_file_and_the_key(capsys, tmp_path):
+    broken = tmp_path / "broken.toml"
+    broken.write_text(Path(EIGHT_FILE).read_text().replace("time_constant", "time_konstant", 1))
+    code, _, err = run(capsys, "vehicle", "show", str(broken))
+    assert code == 2
+    assert f"--vehicle {broken}: unknown key thruster_model.time_konstant; valid keys: dynamics," in err
+
+
+def test_the_vehicle_file_round_trips_through_the_cli(capsys, tmp_path):
+    from plant import vehicle_file, vehicles
+
+    written = tmp_path / "copy.toml"
+    written.write_text(vehicle_file.dumps(vehicles.get("bluerov2-heavy"), name="heavy-copy"))
+    shown = []
+    for source in ("bluerov2-heavy", str(written)):
+        code, out, _ = run(capsys, "vehicle", "show", source)
+        assert code == 0
+        shown.append(out.split("force ", 1)[1])  # the name and source differ, the rest must not
+    assert shown[0] == shown[1]
+
+
+def test_bench_takes_a_vehicle_file_with_its_bounds_and_gauges_cases_by_lp(capsys, tmp_path):
+    from scipy.optimize import linprog
+
+    from plant import vehicle_file
+
+    argv = ["bench", "--vehicle", EIGHT_FILE, "--allocators", "linf", "pinv", "--cases", "my-eight/dead-3/*"]
+    code, out, err = run(capsys, *argv, "--jobs", "1", "--no-plots", "--out", str(tmp_path))
+    assert code == 0, err
+    assert "building cases" in err and "(building the cases and allocating them)" in out
+    rows = pd.read_csv(tmp_path / "results.csv")
+    assert set(rows["layout"]) == {"my-eight"} and set(rows["allocator"]) == {"linf", "pinv"}
+    thrust = rows[[f"thrust_{i}" for i in range(1, 9)]].to_numpy()
+    assert thrust.min() >= -0.75 - 1e-9 and thrust.max() <= 1.0 + 1e-9  # the file's bounds, not -1
+    b = vehicle_file.load(EIGHT_FILE).effectiveness * np.array([1, 1, 0, 1, 1, 1, 1, 1.0])
+    for _, case in rows[rows["allocator"] == "linf"].head(12).iterrows():
+        demand = case[[f"demand_{j}" for j in range(1, 7)]].to_numpy(dtype=float)
+        lp = linprog(  # oracle: min t s.t. B W T = tau, -0.75 t <= T <= t
+            np.r_[np.zeros(8), 1.0],
+            A_ub=np.block([[np.eye(8), -np.ones((8, 1))], [-np.eye(8), -0.75 * np.ones((8, 1))]]),
+            b_ub=np.zeros(16),
+            A_eq=np.c_[b, np.zeros(6)],
+            b_eq=demand,
+            bounds=[(None, None)] * 8 + [(0, None)],
+        )
+        assert case["linf_optimum"] == pytest.approx(lp.x[-1], rel=1e-7, abs=1e-9), case["case_id"]
+
+
+def test_bench_skips_an_allocator_whose_backend_is_missing_with_a_note(capsys, tmp_path, monkeypatch):
+    import allocators as registry
+
+    real = registry.create
+
+    def create(name, *args, **kwargs):
+        if name == "qp":
+            raise ImportError("qp needs cvxpy, the optional 'qp' extra")
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(registry, "create", create)
+    argv = ["bench", "--allocators", "linf", "qp", "--cases", "odin/table-1/*", "--jobs", "1", "--no-plots"]
+    code, _, err = run(capsys, *argv, "--out", str(tmp_path))
+    assert code == 0, err
+    assert "auv-alloc bench: skipping qp: qp needs cvxpy, the optional 'qp' extra" in err
+    assert set(pd.read_csv(tmp_path / "results.csv")["allocator"]) == {"linf"}
+
+
+def test_simulate_on_the_heavy_s_file_matches_the_built_in_heavy_with_conditions_and_seed(capsys, tmp_path):
+    metrics = []
+    for vehicle in ("bluerov2-heavy", HEAVY_FILE):
+        argv = ["simulate", "helix", "--vehicle", vehicle, "--duration", "0.5", "--conditions", "lab-tank"]
+        out_dir = tmp_path / Path(vehicle).stem
+        argv += ["--seed", "3", "--fault-knowledge", "estimated", "--jobs", "1", "--out", str(out_dir)]
+        code, _, err = run(capsys, *argv)
+        assert code == 0, err
+        table = pd.read_csv(out_dir / "metrics.csv")
+        metrics.append(table)
+    first, second = metrics
+    assert set(first["seed"]) == {3} and set(first["sensing"]) == {"lab-tank"}
+    numeric = first.select_dtypes("number").columns.drop("wall_time_s")
+    pd.testing.assert_frame_equal(first[numeric], second[numeric], rtol=1e-9)
+
+
+def test_simulate_no_plots_writes_no_figures(capsys, tmp_path):
+    argv = ["simulate", "helix", "--vehicle", HEAVY_FILE, "--duration", "0.5", "--no-fa", "--jobs", "1"]
+    code, _, err = run(capsys, *argv, "--no-plots", "--out", str(tmp_path))
+    assert code == 0, err
+    assert sorted(path.suffix for path in tmp_path.iterdir()) == [".csv", ".csv"]
+
+
+def test_simulate_help_names_each_vehicle_s_compared_allocators(capsys):
+    from auv_alloc import experiments
+
+    with pytest.raises(SystemExit):
+        cli.main(["simulate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for study in experiments.STUDIES.values():
+        assert ", ".join(study.accommodating) in text
+
+
+def test_an_outcome_prints_its_name():
+    assert str(allocators.Outcome.OPTIMAL) == "Outcome.OPTIMAL"
+    assert f"{allocators.Outcome.SCALED}" == "Outcome.SCALED"
