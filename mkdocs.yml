@@ -16,6 +16,7 @@ nav:
   - Paper errata: paper-errata.md
   - Solver facts: solver-facts.md
   - BlueROV2 Heavy campaign: heavy-campaign.md
+  - Your vehicle: your-vehicle.md
   - API reference:
       - allocators: api/allocators.md
       - qpso: api/qpso.md

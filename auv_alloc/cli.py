@@ -563,11 +563,7 @@ def bench(args: argparse.Namespace) -> int:
     if args.plots:
         from benchmarks import plots  # noqa: F401  (without matplotlib: the install hint, before any work)
     start = time.perf_counter()
-    cases = build_cases((ODIN, *layouts), seed=args.seed, progress=True)
-    if args.cases:
-        cases = cases.select(args.cases)
-        if not len(cases):
-            raise UsageError(f"no case id matches {' '.join(args.cases)}")
+    cases = build_cases((ODIN, *layouts), seed=args.seed, patterns=args.cases, progress=True)
     out = output_directory(args.out)
     sweep = runner.run(
         cases, names, jobs=args.jobs, scheduler=args.scheduler, results_dir=out, resume=args.resume

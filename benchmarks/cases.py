@@ -163,50 +163,77 @@ def build_cases(
     random_span: float = 0.5,
     boundary: int = 10,
     beyond: float = 1.2,
+    patterns: Sequence[str] | None = None,
     progress: bool = False,
 ) -> CaseSet:
     """The benchmark set: for each layout, fault pattern and demand family, one :class:`Case`.
 
-    The attainable set of each (layout, fault) is built once and gauges all of its demands at once (a
-    6 x 8 layout's set costs about 0.1 s to build, its gauge microseconds per demand); ``progress``
-    shows a bar on stderr, one tick per (layout, fault).
+    The attainable set of each (layout, fault) is built once and gauges all of its demands at once (on a
+    6 x 8 layout building it is the costly part, about 0.1-1.5 s). ``patterns`` (shell-style, as
+    :meth:`CaseSet.select`) keeps only the cases whose id matches one and builds no set for a fault
+    without such a case; the cases kept are those ``select`` would keep. ``progress`` shows a bar on
+    stderr, one tick per (layout, fault) built.
+
+    Raises
+    ------
+    ValueError
+        For layout names that are not unique, or ``patterns`` that match no case id (before any set is
+        built).
     """
     layouts = tuple(layouts)
     names = [layout.name for layout in layouts]
     if len(set(names)) != len(names):
         raise ValueError(f"layout names must be unique, got {names}")
-    patterns = [(layout, fault_patterns(layout, seed, random_faults)) for layout in layouts]
+    plan = []
+    for layout in layouts:
+        grid = grid_demands(layout.dofs, grid_span, grid_points)
+        for fault, weight_tuple in fault_patterns(layout, seed, random_faults).items():
+            label = f"{layout.name}/{fault}"
+            ranked = Decomposition(layout.effectiveness * np.array(weight_tuple)).range_basis.shape[1] > 0
+            counts = {"grid": len(grid), "random": random_demands, "boundary": boundary * ranked,
+                      "beyond": boundary * ranked}  # fmt: skip
+            ids = [f"{kind}-{i:03d}" for kind, count in counts.items() for i in range(count)]
+            ids += ["paper"] * _is_paper(layout, weight_tuple)
+            kept = {
+                i
+                for i in ids
+                if patterns is None or any(fnmatch.fnmatchcase(f"{label}/{i}", p) for p in patterns)
+            }
+            if kept:
+                plan.append((layout, fault, weight_tuple, grid, kept))
+    if patterns is not None and not plan:
+        raise ValueError(f"no case id matches {' '.join(patterns)}")
     cases: list[Case] = []
-    with tqdm(
-        total=sum(len(faults) for _, faults in patterns), desc="building cases", unit="fault",
-        disable=not progress, leave=False,
-    ) as bar:  # fmt: skip
-        for layout, faults in patterns:
-            grid = grid_demands(layout.dofs, grid_span, grid_points)
-            for fault, weight_tuple in faults.items():
-                cases += _fault_cases(layout, fault, weight_tuple, grid, seed, random_demands, random_span,
-                                      boundary, beyond)  # fmt: skip
-                bar.update()
+    with tqdm(total=len(plan), desc="building cases", unit="fault", disable=not progress, leave=False) as bar:
+        for layout, fault, weight_tuple, grid, kept in plan:
+            families = (grid, random_demands, random_span, boundary, beyond)
+            cases += _fault_cases(layout, fault, weight_tuple, families, seed, kept)
+            bar.update()
     return CaseSet(layouts, tuple(cases))
+
+
+def _is_paper(layout: Layout, weight_tuple: tuple[float, ...]) -> bool:
+    return any(t.weights == weight_tuple and len(t.demand) == layout.dofs for t in PUBLISHED)
 
 
 def _fault_cases(
     layout: Layout,
     fault: str,
     weight_tuple: tuple[float, ...],
-    grid: np.ndarray,
+    families: tuple[np.ndarray, int, float, int, float],
     seed: int,
-    random_demands: int,
-    random_span: float,
-    boundary: int,
-    beyond: float,
+    kept: set[str],
 ) -> list[Case]:
-    """Every case of one (layout, fault), gauged by one attainable set."""
+    """The cases of one (layout, fault) named in ``kept``, gauged by one attainable set.
+
+    ``families``: the grid, the random demands' count and span, the boundary count, the beyond factor.
+    """
+    grid, random_demands, random_span, boundary, beyond = families
     weights = np.array(weight_tuple)
     label = f"{layout.name}/{fault}"
     reachable = attainable(layout.effectiveness, weights, layout.bounds)
     on_boundary = boundary_demands(layout, weights, _rng(seed, f"{label}/boundary"), boundary, reachable)
-    families = {
+    demands = {
         "grid": grid,
         "random": _rng(seed, f"{label}/random").uniform(
             -random_span, random_span, (random_demands, layout.dofs)
@@ -215,17 +242,14 @@ def _fault_cases(
         "beyond": beyond * on_boundary,
     }
     named = [
-        (f"{kind}-{i:03d}", kind, demand)
-        for kind, demands in families.items()
-        for i, demand in enumerate(demands)
+        (f"{kind}-{i:03d}", kind, demand) for kind, rows in demands.items() for i, demand in enumerate(rows)
     ]
     named += [
         ("paper", "paper", np.array(table.demand))
         for table in PUBLISHED
         if table.weights == weight_tuple and len(table.demand) == layout.dofs
     ]
-    if not named:
-        return []
+    named = [entry for entry in named if entry[0] in kept]
     optima = np.asarray(reachable.gauge(np.array([demand for _, _, demand in named])), dtype=float)
     return [
         Case(

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import linprog
 
 import allocators
 from allocators.exact import attainable
@@ -107,3 +108,44 @@ def test_select_keeps_the_cases_whose_id_matches_a_pattern():
         f"odin/healthy/grid-00{i}" for i in range(3)
     ]
     assert list(cases.groups()) == [("odin", "healthy"), ("odin", "table-1"), ("odin", "table-2")]
+
+
+@pytest.mark.parametrize(
+    "patterns",
+    [
+        ["odin/table-*/*"],
+        ["planar-six/dead-2/boundary-00[13]", "odin/healthy/paper", "*/partial-01/beyond-*"],
+    ],
+)
+def test_building_with_patterns_keeps_exactly_what_select_keeps(patterns):
+    from plant import layouts
+
+    chosen = (ODIN, Layout("planar-six", layouts.planar_six()))
+    assert build_cases(chosen, patterns=patterns).cases == build_cases(chosen).select(patterns).cases
+
+
+def test_patterns_that_match_nothing_are_refused_before_any_set_is_built(monkeypatch):
+    from benchmarks import cases as module
+
+    def no_set(*args, **kwargs):
+        raise AssertionError("an attainable set was built")
+
+    monkeypatch.setattr(module, "attainable", no_set)
+    with pytest.raises(ValueError, match="no case id matches nowhere/"):
+        build_cases(patterns=["nowhere/*"])
+
+
+def test_a_layout_s_bounds_set_its_cases_linf_optimum_as_the_lp_says():
+    bounded = Layout("odin-bounded", ODIN.effectiveness, (-0.5, 1.0))
+    for case in build_cases([bounded], patterns=["*/dead-2/random-00*", "*/table-1/*"]).cases:
+        weights = np.array(case.weights)
+        a = ODIN.effectiveness * weights
+        lp = linprog(  # min t s.t. B W T = tau, -0.5 t <= T <= t
+            np.r_[np.zeros(4), 1.0],
+            A_ub=np.block([[np.eye(4), -np.ones((4, 1))], [-np.eye(4), -0.5 * np.ones((4, 1))]]),
+            b_ub=np.zeros(8),
+            A_eq=np.c_[a, np.zeros(3)],
+            b_eq=np.array(case.demand),
+            bounds=[(None, None)] * 4 + [(0, None)],
+        )
+        assert case.linf_optimum == pytest.approx(lp.x[-1], rel=1e-8, abs=1e-10), case.id
