@@ -882,9 +882,10 @@ def vehicle_show(args: argparse.Namespace) -> int:
     print(f"model      {kind}; {len(vehicle.axes)} DOF ({', '.join(vehicle.axes)}) x {m} thrusters")
     if vehicle.thrusters is not None:
         model = vehicle.thrusters.model
+        rate = "none" if math.isinf(model.rate_limit) else f"{model.rate_limit:g} /s"
         print(
             f"thrusters  {model.forward_max:g} N forward, {model.reverse_max:g} N reverse, lag "
-            f"{model.time_constant:g} s, rate limit {model.rate_limit:g} /s, dead band {model.dead_band:g}"
+            f"{model.time_constant:g} s, rate limit {rate}, dead band {model.dead_band:g}"
         )
     if vehicle.vehicle is not None:
         scale = ", ".join(
