@@ -162,3 +162,16 @@ def test_a_rigid_body_needs_all_six_axes():
     text = MINIMAL.replace('name = "box"', 'name = "box"\naxes = ["X", "Y", "N"]') + "[rigid_body]" + body
     with pytest.raises(VehicleFileError, match="all six axes"):
         loads(text)
+
+
+def test_the_heavy_s_exported_px4_parameters_with_the_t200_give_back_the_built_in_heavy(tmp_path):
+    from auv_alloc import export
+
+    (tmp_path / "heavy.params").write_text(export.px4_params(HEAVY.thrusters, "heavy"))
+    (tmp_path / "v.toml").write_text(
+        'format = 1\nname = "px4-heavy"\n[frame]\npx4 = "heavy.params"\n[thruster_model]\ndynamics = "t200"\n'
+    )
+    read = load(tmp_path / "v.toml")
+    np.testing.assert_allclose(read.effectiveness, HEAVY.effectiveness, atol=1e-12)
+    for mine, theirs in zip(read.bounds, HEAVY.bounds, strict=True):
+        np.testing.assert_array_equal(mine, theirs)
