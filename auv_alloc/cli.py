@@ -562,9 +562,9 @@ def bench(args: argparse.Namespace) -> int:
         runner.require_dask()
     if args.plots:
         from benchmarks import plots  # noqa: F401  (without matplotlib: the install hint, before any work)
+    out = output_directory(args.out)
     start = time.perf_counter()
     cases = build_cases((ODIN, *layouts), seed=args.seed, patterns=args.cases, progress=True)
-    out = output_directory(args.out)
     sweep = runner.run(
         cases, names, jobs=args.jobs, scheduler=args.scheduler, results_dir=out, resume=args.resume
     )
