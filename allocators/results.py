@@ -203,6 +203,9 @@ class Allocation:
         For composite methods (``hybrid``), the sub-method that answered.
     rescue : Rescue
         ``Rescue.NONE`` if the method answered itself, else why the safety net answered in its place.
+    excitation : float
+        The share in [0, 1] of a null-space excitation's amplitude added to the method's thrust
+        (:mod:`allocators.excitation`); 0 for a plain allocation. ``achieved`` is unchanged by it.
     method : str
         The registry name of the allocator.
     iterations : int
@@ -228,6 +231,7 @@ class Allocation:
     bounds: tuple[np.ndarray, np.ndarray] = field(repr=False)
     tolerance: float = field(repr=False)
     rescue: Rescue = Rescue.NONE
+    excitation: float = 0.0
 
     @classmethod
     def assemble(cls, **values: object) -> Allocation:
