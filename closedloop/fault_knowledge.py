@@ -12,6 +12,13 @@
   told (a deadband): a new weight vector costs a new plan (about 1.5 ms for ``linf`` on Odin, against
   20 us per call on a cached plan), and changes of 2 % of a thruster's thrust are within the estimate's
   own noise.
+* ``"identified"``: the same regression, built to be run with null-space excitation
+  (``simulate(..., excitation=...)``, :mod:`allocators.excitation`): the estimator is fed the thrust
+  the motors deliver by the identified thruster response (the conditions' lag and rate limit replayed
+  on the commands, :func:`plant.thruster_dynamics.respond`) instead of the command; its RLS remembers
+  longer (:data:`IDENTIFIED_MEMORY`), since excitation keeps every weight informed; and detection needs
+  the residual to point along the thruster's own column, and no alarm is raised in the start-up
+  transient (:mod:`estimation.isolation`). ``"estimated"`` is left exactly as it was.
 
 What the estimator cannot tell apart, measured (``tests/test_conditions.py``): it knows the vehicle only
 through the controller's model, so an unmodelled force reads as a thruster fault. With the lab tank's
@@ -30,15 +37,24 @@ on; the estimate it returns is used from step k + 1 (causal, one step behind). E
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any, Literal
 
 import numpy as np
 
-Knowledge = Literal["true", "none", "estimated"]
-KNOWLEDGE: tuple[str, ...] = ("true", "none", "estimated")
+from plant.thruster_dynamics import ThrusterModel, respond
+
+Knowledge = Literal["true", "none", "estimated", "identified"]
+KNOWLEDGE: tuple[str, ...] = ("true", "none", "estimated", "identified")
 Rhs = Callable[[np.ndarray, np.ndarray], np.ndarray]
 #: The deadband [1] on the estimated weights before the allocator is told new ones.
 RECONFIGURE = 0.02
+#: The RLS memory [s] of ``"identified"`` (``"estimated"``: 1.5 s): a choice, measured in
+#: ``benchmarks.estimation_study``.
+IDENTIFIED_MEMORY = 3.0
+#: The RLS's ``min_excitation`` for ``"identified"`` (``"estimated"``: 0.05): the information floor is
+#: lower, since the excitation keeps every thruster moving (a choice).
+IDENTIFIED_MIN_EXCITATION = 0.02
 
 
 def check_knowledge(fault_knowledge: str) -> str:
@@ -65,6 +81,10 @@ class FaultKnowledge:
         W(t_k) of the plant, per step.
     rhs, effectiveness, scale, dt
         The controller's model, B, the force per normalised unit and the step, for ``"estimated"``.
+    thrusters : ThrusterModel, optional
+        The thrusters' identified response, replayed on the commands for ``"identified"``.
+    bounds : (lower, upper), optional
+        The thrust bounds of that replay.
     """
 
     def __init__(
@@ -75,6 +95,8 @@ class FaultKnowledge:
         effectiveness: np.ndarray,
         scale: np.ndarray | float,
         dt: float,
+        thrusters: ThrusterModel | None = None,
+        bounds: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
         self.knowledge = knowledge
         self._true = true_weights
@@ -87,6 +109,9 @@ class FaultKnowledge:
             from estimation import FaultEstimatorSettings, ThrusterFaultEstimator
 
             self._estimator = ThrusterFaultEstimator(rhs, effectiveness, scale, FaultEstimatorSettings(dt=dt))
+        self._identifier: Identifier | None = None
+        if knowledge == "identified":
+            self._identifier = Identifier(rhs, effectiveness, scale, dt, thrusters, bounds)
 
     def weights(self, step: int) -> np.ndarray:
         """The weights the allocator is told at step k."""
@@ -105,9 +130,12 @@ class FaultKnowledge:
 
     def update(self, time: float, state: np.ndarray, thrust: np.ndarray) -> None:
         """Feed the estimator the state seen at ``time`` and the thrust commanded from then on."""
-        if self._estimator is None:
+        if self._identifier is not None:
+            estimate = self._identifier.update(time, state, thrust)
+        elif self._estimator is not None:
+            estimate = self._estimator.update(time, state, thrust)
+        else:
             return
-        estimate = self._estimator.update(time, state, thrust)
         self._current = np.array(estimate.weights)
         self._confidence = np.array(estimate.confidence)
         self._detections = tuple(estimate.detections)
@@ -121,3 +149,67 @@ class FaultKnowledge:
     def detections(self) -> list[dict[str, float]]:
         """Every detection so far as ``{"thruster": i (1-based), "time": s, "weight": w_hat}``."""
         return [{"thruster": d.thruster + 1, "time": d.time, "weight": d.weight} for d in self._detections]
+
+
+class Identifier:
+    """``"identified"``'s estimator (module docstring): the RLS of ``estimation.faults`` on the replayed
+    motors' thrust, with the isolating detector of ``estimation.isolation``."""
+
+    def __init__(
+        self,
+        rhs: Rhs,
+        effectiveness: np.ndarray,
+        scale: np.ndarray | float,
+        dt: float,
+        thrusters: ThrusterModel | None,
+        bounds: tuple[np.ndarray, np.ndarray] | None,
+    ) -> None:
+        from estimation import FaultEstimatorSettings, ThrusterFaultEstimator
+        from estimation.isolation import IsolatingDetector, IsolationSettings
+
+        settings = FaultEstimatorSettings(
+            dt=dt, memory=IDENTIFIED_MEMORY, min_excitation=IDENTIFIED_MIN_EXCITATION
+        )
+        self._rls = ThrusterFaultEstimator(rhs, effectiveness, scale, settings)
+        m = effectiveness.shape[1]
+        self._detector = IsolatingDetector(m, settings, IsolationSettings())
+        self._thrusters = thrusters
+        self._bounds = bounds
+        self._motors = np.zeros(m)
+        self._dt = dt
+
+    def update(self, time: float, state: np.ndarray, thrust: np.ndarray) -> Any:
+        """One step: replay the motors, regress, test; the estimate with the detector's alarms."""
+        if self._thrusters is not None:
+            low, high = self._bounds if self._bounds is not None else (None, None)
+            self._motors = respond(thrust, self._motors, self._dt, self._thrusters, low, high)
+        else:
+            self._motors = np.asarray(thrust, dtype=float)
+        prior = self._rls.parameters
+        estimate = self._rls.update(time, state, self._motors)
+        weights = normalised(self._rls.parameters)
+        y, phi = self._rls.regression
+        alarms = self._detector.update(time, weights, estimate.confidence, y - phi @ prior, phi)
+        return replace(
+            estimate, weights=_read_only(weights), alarms=alarms, detections=self._detector.detections
+        )
+
+
+def normalised(parameters: np.ndarray) -> np.ndarray:
+    """w_hat = clip(theta / max_i theta_i, 0, 1): the strongest thruster is taken as healthy.
+
+    A drag model that is off by a factor (the lab tank's quadratic drag against the linear model:
+    theta = 1.8 on every healthy thruster of the Heavy's helix, seed 0) scales every theta alike; at a
+    steady speed no thrust pattern tells that from a common loss of all thrusters, so ``"identified"``
+    assumes at least one thruster is healthy and reads only the ratios. If no theta is positive, all
+    weights are 0.
+    """
+    top = float(np.max(parameters))
+    if top <= 0.0:
+        return np.zeros_like(parameters)
+    return np.clip(parameters / top, 0.0, 1.0)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array

@@ -52,6 +52,7 @@ import pandas as pd
 
 import allocators
 import controllers
+from allocators.excitation import Excitation, Excited
 from closedloop import conditions as presets
 from closedloop.allocation import build_allocator
 from closedloop.conditions import Conditions
@@ -163,6 +164,7 @@ def simulate(
     rate_box: bool = False,
     allocator_options: dict[str, Any] | None = None,
     controller_options: dict[str, Any] | None = None,
+    excitation: Excitation | None = None,
 ) -> pd.DataFrame:
     """Run ``scenario`` in closed loop on ``vehicle``; one row per step (see the module docstring).
 
@@ -180,7 +182,7 @@ def simulate(
     conditions : str or Conditions, optional
         A preset name or Conditions (default ideal).
     fault_knowledge : str
-        ``"true"``, ``"none"`` or ``"estimated"``.
+        ``"true"``, ``"none"``, ``"estimated"`` or ``"identified"`` (:mod:`closedloop.fault_knowledge`).
     seed : int or None
         Seeds every random source of the run; ``None``: none is seeded.
     duration : float, optional
@@ -208,6 +210,9 @@ def simulate(
         limit the box is the static bounds.
     allocator_options, controller_options : dict, optional
         Keyword options of ``allocators.create`` and ``controllers.create`` (names only).
+    excitation : Excitation, optional
+        Null-space excitation added to every allocation at t_k (:class:`allocators.excitation.Excited`);
+        the frame then has a column ``excitation`` (the applied share) and ``attrs["excitation"]``.
 
     Returns
     -------
@@ -238,6 +243,7 @@ def simulate(
     control.reset()
     method = build_allocator(allocator, plant_vehicle, seed, allocator_options or {})
     allocate = method.allocate
+    excited = None if excitation is None else Excited(method, excitation)
     run_seed = seed if seed is not None else int(np.random.SeedSequence().generate_state(1)[0])
     rng = np.random.default_rng(seed)
     plant = ConditionedPlant(plant_vehicle, world, dt, integrator, rng)
@@ -264,7 +270,16 @@ def simulate(
         believed.jacobian,
         tuning=TUNING.get(plant_vehicle.name),
     )
-    told = FaultKnowledge(knowledge, true_weights, believed.rhs, effectiveness, scale, dt)
+    told = FaultKnowledge(
+        knowledge,
+        true_weights,
+        believed.rhs,
+        effectiveness,
+        scale,
+        dt,
+        thrusters=plant.thrusters if plant.has_thruster_dynamics else None,
+        bounds=(lower, upper),
+    )
 
     states, seen = np.empty((steps, 2 * n)), np.empty((steps, 2 * n))
     velocity = np.empty((steps, n))
@@ -275,6 +290,7 @@ def simulate(
     solve_time = np.empty(steps)
     status = np.empty(steps, dtype=object)
     current = np.empty((steps, 2))
+    excitation_level = np.zeros(steps)
     state = initial
     for k in range(steps):
         states[k] = state
@@ -289,6 +305,9 @@ def simulate(
             allocation = allocate(tau_bar, known_weights[k], lower=box[0], upper=box[1])
         else:
             allocation = allocate(tau_bar, known_weights[k])
+        if excited is not None:
+            allocation = excited.excite(allocation, times[k])
+            excitation_level[k] = allocation.excitation
         velocity[k], demand[k] = command.velocity, tau_bar
         achieved[k], thrust[k] = allocation.achieved, allocation.thrust
         feasible[k], status[k], solve_time[k] = allocation.feasible, allocation.status, allocation.solve_time
@@ -327,7 +346,9 @@ def simulate(
         columns.update(zip(schema.estimate, seen.T, strict=True))
     if world.has_water:
         columns.update(zip(schema.current, current.T, strict=True))
-    if knowledge == "estimated":
+    if excited is not None:
+        columns.update(excitation=excitation_level)
+    if knowledge in ("estimated", "identified"):
         columns.update(zip(schema.per_thruster("w_hat"), estimate.T, strict=True))
         columns.update(zip(schema.per_thruster("confidence"), confidence.T, strict=True))
     frame = pd.DataFrame(columns)
@@ -346,6 +367,8 @@ def simulate(
         rate_box=rate_box,
         bounds=(lower.tolist(), upper.tolist()),
     )
-    if knowledge == "estimated":
+    if knowledge in ("estimated", "identified"):
         frame.attrs.update(detections=told.detections)
+    if excitation is not None:
+        frame.attrs.update(excitation=excitation)
     return frame

@@ -230,6 +230,17 @@ class ThrusterFaultEstimator:
             time, _frozen(self._weights), _frozen(confidence), _frozen(self._alarms), self._detections
         )
 
+    @property
+    def regression(self) -> tuple[np.ndarray, np.ndarray]:
+        """The last step's normalised regression (y (k',), Phi (k', m)): r = Phi w, per reachable DOF."""
+        y = self._residual[self._rows] / self._reach
+        return y, self._regressor[self._rows] / self._reach[:, None]
+
+    @property
+    def parameters(self) -> np.ndarray:
+        """theta, the RLS's unclamped weights (w_hat is their clip to [0, 1])."""
+        return _frozen(self._unclamped)
+
     def _regress(self, nu: np.ndarray, drift: np.ndarray) -> None:
         assert self._previous is not None  # update() regresses from the second sample on
         nu_old, drift_old, command = self._previous

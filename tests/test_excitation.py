@@ -139,3 +139,19 @@ def test_bad_spectra_are_refused():
         MultiSine((0.0,))
     with pytest.raises(ValueError, match="period"):
         Prbs(-1.0)
+
+
+def test_simulate_with_excitation_meets_the_same_demand_and_reports_the_level():
+    from closedloop.simulate import simulate
+
+    frame = simulate("circle", fault_knowledge="true", excitation=Excitation(amplitude=0.2), duration=3.0)
+    demand = frame[["demand_X", "demand_Y", "demand_N"]].to_numpy()
+    achieved = frame[["achieved_X", "achieved_Y", "achieved_N"]].to_numpy()
+    met = frame.feasible.to_numpy()
+    assert met.sum() > 100  # the start is saturated (the circle starts 1.1 m off), the rest is not
+    np.testing.assert_allclose(achieved[met], demand[met], atol=1e-6)
+    assert frame.excitation[met].max() > 0.5 and frame.attrs["excitation"] == Excitation(amplitude=0.2)
+    plain = simulate("circle", fault_knowledge="true", duration=3.0)
+    assert "excitation" not in plain and "excitation" not in plain.attrs
+    thrust = frame[[f"thrust_{i}" for i in range(1, 5)]].to_numpy()
+    assert np.abs(thrust - plain[[f"thrust_{i}" for i in range(1, 5)]].to_numpy()).max() > 0.05
