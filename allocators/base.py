@@ -324,6 +324,7 @@ class Plan(Shaped, _Immutable, metaclass=Frozen):
             fallback=solution.fallback,
             stage=solution.stage,
             rescue=solution.rescue,
+            excitation=0.0,
             method=self.method,
             iterations=int(solution.iterations),
             solve_time=elapsed,

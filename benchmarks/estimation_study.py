@@ -61,9 +61,12 @@ CASES: tuple[tuple[str, str | Scenario], ...] = (
     ("bluerov2-heavy", "helix"),
     ("bluerov2-heavy", "station-keeping"),
 )
-#: The excitation of the study (a choice, tuned on seed 0 of Odin's circle and the Heavy's helix): 0.3 of
-#: the range at most, low frequencies that pass the momentum observer's 2 rad/s filter.
-EXCITATION = Excitation(amplitude=0.3, spectrum=MultiSine((0.1, 0.17, 0.29, 0.41)))
+#: The excitation of the study per vehicle: 0.3 of the range at most, multi-sines of 0.1-0.7 Hz. A choice,
+#: tuned on seed 0 of Odin's circle and of the Heavy's helix (lab tank); the study reports other seeds.
+EXCITATION: dict[str, Excitation] = {
+    "odin": Excitation(amplitude=0.3, spectrum=MultiSine((0.3, 0.47, 0.71))),
+    "bluerov2-heavy": Excitation(amplitude=0.3, spectrum=MultiSine((0.1, 0.17, 0.29, 0.41))),
+}
 CONFIGS: tuple[tuple[str, str, bool], ...] = (
     ("estimated", "estimated", False),
     ("identified", "identified", False),
@@ -143,11 +146,11 @@ def one_run(job: tuple[str, str | Scenario, str, str, bool, int, str, str, float
         fault_knowledge=knowledge,
         seed=seed,
         duration=duration,
-        excitation=EXCITATION if excited else None,
+        excitation=EXCITATION[vehicle] if excited else None,
     )
     name = case if isinstance(case, str) else case.name
     row = {"vehicle": vehicle, "scenario": name, "config": config, "seed": seed, **metrics(frame)}
-    weights = frame[["t", *[c for c in frame if c.startswith(("w_hat_", "weight_"))]]]
+    weights = frame[["t", *[c for c in frame.columns.astype(str) if c.startswith(("w_hat_", "weight_"))]]]
     row["trace"] = weights.iloc[::10].reset_index(drop=True)
     return row
 
@@ -180,7 +183,7 @@ def summary(rows: list[dict[str, Any]]) -> pd.DataFrame:
     """Median [min, max] over seeds of every metric, per vehicle, scenario and config; seeds counted."""
     frame = pd.DataFrame([{k: v for k, v in row.items() if k != "trace"} for row in rows])
     keys = ["vehicle", "scenario", "config"]
-    values = [c for c in frame if c not in (*keys, "seed")]
+    values = [str(c) for c in frame.columns if c not in (*keys, "seed")]
     out = []
     for key, group in frame.groupby(keys, sort=False):
         entry: dict[str, Any] = dict(zip(keys, key, strict=True)) | {"seeds": len(group)}

@@ -15,8 +15,9 @@
 * ``"identified"``: the same regression, built to be run with null-space excitation
   (``simulate(..., excitation=...)``, :mod:`allocators.excitation`): the estimator is fed the thrust
   the motors deliver by the identified thruster response (the conditions' lag and rate limit replayed
-  on the commands, :func:`plant.thruster_dynamics.respond`) instead of the command; its RLS remembers
-  longer (:data:`IDENTIFIED_MEMORY`), since excitation keeps every weight informed; and detection needs
+  on the commands, :func:`plant.thruster_dynamics.respond`) instead of the command; its RLS has a lower
+  information floor (:data:`IDENTIFIED_MIN_EXCITATION`), since excitation keeps every thruster moving;
+  it reports the ratios of the RLS's parameters (:func:`normalised`); and detection needs
   the residual to point along the thruster's own column, and no alarm is raised in the start-up
   transient (:mod:`estimation.isolation`). ``"estimated"`` is left exactly as it was.
 
@@ -49,9 +50,6 @@ KNOWLEDGE: tuple[str, ...] = ("true", "none", "estimated", "identified")
 Rhs = Callable[[np.ndarray, np.ndarray], np.ndarray]
 #: The deadband [1] on the estimated weights before the allocator is told new ones.
 RECONFIGURE = 0.02
-#: The RLS memory [s] of ``"identified"`` (``"estimated"``: 1.5 s): a choice, measured in
-#: ``benchmarks.estimation_study``.
-IDENTIFIED_MEMORY = 3.0
 #: The RLS's ``min_excitation`` for ``"identified"`` (``"estimated"``: 0.05): the information floor is
 #: lower, since the excitation keeps every thruster moving (a choice).
 IDENTIFIED_MIN_EXCITATION = 0.02
@@ -168,7 +166,7 @@ class Identifier:
         from estimation.isolation import IsolatingDetector, IsolationSettings
 
         settings = FaultEstimatorSettings(
-            dt=dt, memory=IDENTIFIED_MEMORY, min_excitation=IDENTIFIED_MIN_EXCITATION
+            dt=dt, min_excitation=IDENTIFIED_MIN_EXCITATION
         )
         self._rls = ThrusterFaultEstimator(rhs, effectiveness, scale, settings)
         m = effectiveness.shape[1]
