@@ -20,8 +20,9 @@ true weights, and at the end; the detection delay of each fault onset (a true lo
 ``detect_loss``, 0.3), per onset; false alarms (detections of a thruster whose true loss is below
 ``clear_loss``, 0.15); RMS position error after :data:`SETTLE`; peak utilisation; mean excitation level.
 :func:`summary` gives median [min, max] over seeds; :func:`figure` the estimated weights against the
-truth over time for one seed per vehicle. Durations are shortened (``--duration``) to save CPU: the
-Heavy's last fault change is at 20 s, so 35 s shows 15 s after it.
+truth over time for one seed per vehicle. Durations are shortened (``--duration``, 30.5 s) to save CPU:
+the Heavy's last fault change is at 20 s, so the run ends just after the 10 s mark the issue scores.
+Each run is pickled into ``<out>/runs`` as it ends; a rerun with the same arguments reuses them.
 """
 
 from __future__ import annotations
@@ -76,6 +77,8 @@ CONFIGS: tuple[tuple[str, str, bool], ...] = (
 )
 #: RMS tracking error is taken from this time on [s] (the start-up transient from the offset start excluded).
 SETTLE = 5.0
+#: One run: (vehicle, scenario, config, fault knowledge, excited, seed, conditions, allocator, duration).
+Job = tuple[str, str | Scenario, str, str, bool, int, str, str, float | None]
 DETECTOR = FaultEstimatorSettings()
 
 
@@ -135,7 +138,7 @@ def metrics(frame: pd.DataFrame) -> dict[str, Any]:
     }
 
 
-def one_run(job: tuple[str, str | Scenario, str, str, bool, int, str, str, float | None]) -> dict[str, Any]:
+def one_run(job: Job) -> dict[str, Any]:
     """A study run: (vehicle, scenario, config, knowledge, excited, seed, conditions, allocator, duration)."""
     vehicle, case, config, knowledge, excited, seed, conditions, allocator, duration = job
     frame = simulate(
@@ -155,28 +158,60 @@ def one_run(job: tuple[str, str | Scenario, str, str, bool, int, str, str, float
     return row
 
 
-def study(
+def jobs(
     seeds: Sequence[int],
     *,
     conditions: str = "lab-tank",
     allocator: str = "linf",
-    duration: float | None = 35.0,
+    duration: float | None = 30.5,
     cases: Sequence[tuple[str, str | Scenario]] = CASES,
     configs: Sequence[tuple[str, str, bool]] = CONFIGS,
-    workers: int = 1,
-) -> list[dict[str, Any]]:
-    """Every (case, config, seed) run's metrics, with a 10-step subsample of its weights (``trace``)."""
-    jobs = []
-    for vehicle, case in cases:
-        span = scenario(case).duration if duration is None else min(duration, scenario(case).duration)
-        for config, knowledge, excited in configs:
-            jobs += [
-                (vehicle, case, config, knowledge, excited, s, conditions, allocator, span) for s in seeds
+) -> list[Job]:
+    """Every (case, config, seed) run, seed by seed (so a cut-short study has whole seeds first)."""
+    found = []
+    for seed in seeds:
+        for vehicle, case in cases:
+            span = scenario(case).duration if duration is None else min(duration, scenario(case).duration)
+            found += [
+                (vehicle, case, c, knowledge, on, seed, conditions, allocator, span)
+                for c, knowledge, on in configs
             ]
+    return found
+
+
+def study(
+    todo: Sequence[Job], store: Path | None = None, workers: int = 1, *, stored_only: bool = False
+) -> list[dict[str, Any]]:
+    """Every job's metrics, with a 10-step subsample of its weights (``trace``); each row is also pickled
+    into ``store`` as it finishes (a study cut short keeps what it ran, and a rerun skips it).
+    ``stored_only``: summarise what ``store`` holds, run nothing."""
+    rows, pending = [], []
+    for job in todo:
+        path = None if store is None else store / f"{_key(job)}.pkl"
+        if path is not None and path.exists():
+            rows.append(pd.read_pickle(path))
+        elif not stored_only:
+            pending.append((job, path))
+
+    def keep(row: dict[str, Any], path: Path | None) -> None:
+        if path is not None:
+            pd.to_pickle(row, path)
+        rows.append(row)
+
     if workers <= 1:
-        return [one_run(job) for job in jobs]
+        for job, path in pending:
+            keep(one_run(job), path)
+        return rows
     with ProcessPoolExecutor(workers) as pool:
-        return list(pool.map(one_run, jobs))
+        for (_, path), row in zip(pending, pool.map(one_run, [job for job, _ in pending]), strict=True):
+            keep(row, path)
+    return rows
+
+
+def _key(job: Job) -> str:
+    vehicle, case, config, _, _, seed, conditions, allocator, span = job
+    name = case if isinstance(case, str) else case.name
+    return f"{vehicle}_{name}_{config}_{seed}_{conditions}_{allocator}_{span:g}s"
 
 
 def summary(rows: list[dict[str, Any]]) -> pd.DataFrame:
@@ -249,25 +284,28 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=Path("results/estimation"))
     parser.add_argument("--conditions", default="lab-tank")
     parser.add_argument("--allocator", default="linf")
-    parser.add_argument("--duration", type=float, default=35.0)
+    parser.add_argument("--duration", type=float, default=30.5)
     parser.add_argument("--configs", nargs="+", default=[c[0] for c in CONFIGS])
     parser.add_argument("--cases", nargs="+", default=None, help="scenario names among the study's")
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--stored", action="store_true", help="summarise the stored runs only, run nothing")
     args = parser.parse_args(argv)
     cases = [
         c for c in CASES if args.cases is None or (c[1] if isinstance(c[1], str) else c[1].name) in args.cases
     ]
     configs = [c for c in CONFIGS if c[0] in args.configs]
-    rows = study(
+    args.out.mkdir(parents=True, exist_ok=True)
+    store = args.out / "runs"
+    store.mkdir(exist_ok=True)
+    todo = jobs(
         args.seeds,
         conditions=args.conditions,
         allocator=args.allocator,
         duration=args.duration,
         cases=cases,
         configs=configs,
-        workers=args.workers,
     )
-    args.out.mkdir(parents=True, exist_ok=True)
+    rows = study(todo, store, args.workers, stored_only=args.stored)
     pd.DataFrame([{k: v for k, v in row.items() if k != "trace"} for row in rows]).to_csv(
         args.out / "runs.csv", index=False
     )
