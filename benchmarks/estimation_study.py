@@ -39,11 +39,11 @@ import pandas as pd
 
 from allocators.excitation import Excitation, MultiSine
 from benchmarks.markdown import cell_text
+from closedloop.fault_knowledge import detection_thresholds
 from closedloop.scenarios import Scenario
 from closedloop.scenarios import get as scenario
 from closedloop.simulate import simulate
 from closedloop.trajectories import Sinusoid
-from estimation.faults import FaultEstimatorSettings
 from plant.faults import PAPER_FAULTS
 
 #: Odin's steady straight run: x_d = 0.3 t along the x axis, heading 0 (the sinusoid with no amplitude),
@@ -79,7 +79,8 @@ CONFIGS: tuple[tuple[str, str, bool], ...] = (
 SETTLE = 5.0
 #: One run: (vehicle, scenario, config, fault knowledge, excited, seed, conditions, allocator, duration).
 Job = tuple[str, str | Scenario, str, str, bool, int, str, str, float | None]
-DETECTOR = FaultEstimatorSettings()
+#: The detector's thresholds on the loss 1 - w: an onset crosses the first, a false alarm is below the second.
+DETECT_LOSS, CLEAR_LOSS = detection_thresholds()
 
 
 def _weights(frame: pd.DataFrame, kind: str) -> np.ndarray:
@@ -98,7 +99,7 @@ def _error_at(frame: pd.DataFrame, time: float) -> float:
 def onsets(frame: pd.DataFrame) -> list[tuple[int, float]]:
     """(thruster 0-based, time) where a true loss first rises above ``detect_loss`` (from t = 0 too)."""
     loss = 1.0 - _weights(frame, "weight")
-    faulty = loss > DETECTOR.detect_loss
+    faulty = loss > DETECT_LOSS
     times = frame.t.to_numpy()
     found = []
     for i in range(faulty.shape[1]):
@@ -121,7 +122,7 @@ def metrics(frame: pd.DataFrame) -> dict[str, Any]:
     false = 0
     for d in detections:
         row = min(int(np.searchsorted(times, d["time"] - 1e-9)), len(times) - 1)
-        false += int(1.0 - true[row, d["thruster"] - 1] < DETECTOR.clear_loss)
+        false += int(1.0 - true[row, d["thruster"] - 1] < CLEAR_LOSS)
     lower, upper = (np.asarray(b) for b in frame.attrs["bounds"])
     thrust = _weights(frame, "thrust")
     used = np.where(thrust >= 0.0, thrust / upper, thrust / lower)

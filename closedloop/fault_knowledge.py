@@ -55,6 +55,14 @@ RECONFIGURE = 0.02
 IDENTIFIED_MIN_EXCITATION = 0.02
 
 
+def detection_thresholds() -> tuple[float, float]:
+    """(detect_loss, clear_loss) of the estimators' detection test (``FaultEstimatorSettings``' defaults)."""
+    from estimation import FaultEstimatorSettings
+
+    settings = FaultEstimatorSettings()
+    return settings.detect_loss, settings.clear_loss
+
+
 def check_knowledge(fault_knowledge: str) -> str:
     """``fault_knowledge`` if it is one of :data:`KNOWLEDGE`.
 

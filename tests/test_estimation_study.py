@@ -11,7 +11,7 @@ from benchmarks.estimation_study import metrics, onsets
 
 
 def hand_made_run() -> pd.DataFrame:
-    """4 thrusters over 0-30 s: 1 dead until 10 s, then 3 at 50 % (Sec. 5's schedule); w_hat = truth + 0.02."""
+    """4 thrusters, 0-30 s: 1 dead to 10 s, then 3 at 50 % (Sec. 5's faults); w_hat 0.02 below truth."""
     t = np.round(np.arange(0.0, 30.0, 0.01), 2)
     weights = np.where(t[:, None] < 10.0, [0.0, 1.0, 1.0, 1.0], [1.0, 0.75, 0.5, 1.0])
     frame = pd.DataFrame({"t": t, "e_pos": np.full(t.size, 0.01)})
