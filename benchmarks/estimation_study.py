@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import pickle
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -78,7 +79,7 @@ CONFIGS: tuple[tuple[str, str, bool], ...] = (
 #: RMS tracking error is taken from this time on [s] (the start-up transient from the offset start excluded).
 SETTLE = 5.0
 #: One run: (vehicle, scenario, config, fault knowledge, excited, seed, conditions, allocator, duration).
-Job = tuple[str, str | Scenario, str, str, bool, int, str, str, float | None]
+Job = tuple[str, str | Scenario, str, str, bool, int, str, str, float]
 #: The detector's thresholds on the loss 1 - w: an onset crosses the first, a false alarm is below the second.
 DETECT_LOSS, CLEAR_LOSS = detection_thresholds()
 
@@ -169,7 +170,7 @@ def jobs(
     configs: Sequence[tuple[str, str, bool]] = CONFIGS,
 ) -> list[Job]:
     """Every (case, config, seed) run, seed by seed (so a cut-short study has whole seeds first)."""
-    found = []
+    found: list[Job] = []
     for seed in seeds:
         for vehicle, case in cases:
             span = scenario(case).duration if duration is None else min(duration, scenario(case).duration)
@@ -190,13 +191,13 @@ def study(
     for job in todo:
         path = None if store is None else store / f"{_key(job)}.pkl"
         if path is not None and path.exists():
-            rows.append(pd.read_pickle(path))
+            rows.append(pickle.loads(path.read_bytes()))
         elif not stored_only:
             pending.append((job, path))
 
     def keep(row: dict[str, Any], path: Path | None) -> None:
         if path is not None:
-            pd.to_pickle(row, path)
+            path.write_bytes(pickle.dumps(row))
         rows.append(row)
 
     if workers <= 1:
