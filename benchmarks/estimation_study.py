@@ -119,7 +119,7 @@ def metrics(frame: pd.DataFrame) -> dict[str, Any]:
     delays = {}
     for thruster, start in onsets(frame):
         later = [d["time"] for d in detections if d["thruster"] == thruster + 1 and d["time"] >= start]
-        delays[f"delay_T{thruster + 1}@{start:g}s"] = (later[0] - start) if later else math.nan
+        delays[f"delay_T{thruster + 1}@{start:g}s"] = (later[0] - start) if later else math.inf
     false = 0
     for d in detections:
         row = min(int(np.searchsorted(times, d["time"] - 1e-9)), len(times) - 1)
@@ -216,11 +216,19 @@ def _key(job: Job) -> str:
     return f"{vehicle}_{name}_{config}_{seed}_{conditions}_{allocator}_{span:g}s"
 
 
+_ESTIMATING = ("estimated", "identified", "identified+exc")
+
+
 def summary(rows: list[dict[str, Any]]) -> pd.DataFrame:
-    """Median [min, max] over seeds of every metric, per vehicle, scenario and config; seeds counted."""
+    """Median [min, max] over seeds of every metric, per vehicle, scenario and config; seeds counted.
+
+    A fault onset an estimating config never detected counts as an infinite delay (``inf``)."""
     frame = pd.DataFrame([{k: v for k, v in row.items() if k != "trace"} for row in rows])
     keys = ["vehicle", "scenario", "config"]
     values = [str(c) for c in frame.columns if c not in (*keys, "seed")]
+    for column in (c for c in values if c.startswith("delay_")):  # an onset of this case, not detected
+        applies = frame.groupby(["vehicle", "scenario"])[column].transform(lambda v: v.notna().any())
+        frame.loc[applies & frame[column].isna() & frame.config.isin(_ESTIMATING), column] = math.inf
     out = []
     for key, group in frame.groupby(keys, sort=False):
         entry: dict[str, Any] = dict(zip(keys, key, strict=True)) | {"seeds": len(group)}
