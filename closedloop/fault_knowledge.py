@@ -173,9 +173,7 @@ class Identifier:
         from estimation import FaultEstimatorSettings, ThrusterFaultEstimator
         from estimation.isolation import IsolatingDetector, IsolationSettings
 
-        settings = FaultEstimatorSettings(
-            dt=dt, min_excitation=IDENTIFIED_MIN_EXCITATION
-        )
+        settings = FaultEstimatorSettings(dt=dt, min_excitation=IDENTIFIED_MIN_EXCITATION)
         self._rls = ThrusterFaultEstimator(rhs, effectiveness, scale, settings)
         m = effectiveness.shape[1]
         self._detector = IsolatingDetector(m, settings, IsolationSettings())
