@@ -35,13 +35,23 @@ PACKAGES: tuple[str, ...] = (
     "benchmarks",
     "auv_alloc",
 )
-#: Module -> the test modules that pin it down.
+#: Module -> the pytest arguments selecting the fast tests that pin it down (files, node ids, ``--deselect``):
+#: mutmut runs them once per mutant, so a slow test that adds nothing is left out.
 MODULES: dict[str, tuple[str, ...]] = {
     "allocators/pseudo_inverse.py": ("tests/test_pseudo_inverse.py", "tests/test_paper_tables.py"),
     "qpso/swarm.py": ("tests/test_qpso.py",),
     "allocators/exact.py": ("tests/test_exact.py", "tests/test_linf.py"),
-    "plant/rigid_body.py": ("tests/test_rigid_body.py", "tests/test_vehicles.py"),
-    "plant/thruster_dynamics.py": ("tests/test_thruster_dynamics.py", "tests/test_thrusters.py"),
+    "plant/rigid_body.py": (
+        "tests/test_rigid_body.py",
+        "tests/test_vehicles.py",
+        "tests/test_controllers_ndof.py::test_inverse_kinematics_and_its_rate",
+        "tests/test_navigation.py::test_the_casadi_jacobian_of_the_heavy_matches_central_differences",
+    ),
+    "plant/thruster_dynamics.py": (
+        "tests/test_thruster_dynamics.py",
+        "--deselect=tests/test_thruster_dynamics.py::"
+        "test_in_the_closed_loop_each_rows_delivered_thrust_already_answers_that_rows_command",
+    ),
 }
 #: Mutants that change nothing observable, by mutmut name, with the reason (judged by reading each diff).
 _PROMOTED = "integer bounds are promoted to float by the first arithmetic, low + (high - low) U: same results"
@@ -72,6 +82,15 @@ EQUIVALENT: dict[str, str] = {
     **dict.fromkeys(
         [f"allocators.pseudo_inverse.xǁPseudoInversePlanǁ_solve__mutmut_{n}" for n in (32, 33)],
         "round-off <= 1e-12 beyond a bound is clipped by the safety net (BOUND_SLACK)",
+    ),
+    **dict.fromkeys(
+        [f"plant.thruster_dynamics.x_respond__mutmut_{n}" for n in (8, 10)],
+        "the previous thrust only meets the float lag factor or the float rate step: float either way",
+    ),
+    "plant.thruster_dynamics.x_respond__mutmut_15": "a dead band of 0 zeroes |T_c| < 0, i.e. nothing",
+    **dict.fromkeys(
+        [f"plant.thruster_dynamics.x_deliver__mutmut_{n}" for n in (26, 28)],
+        "the product with the float thrust makes any numeric weights float: same delivered thrust",
     ),
 }
 

@@ -7,9 +7,10 @@ x T_m (``OdinParameters.max_thrust``, the thrust scale of Eq. 11) x allocators x
 deterministic, so they get one seed; every other preset gets ``seeds`` seeds (sensor noise, current).
 
 Each run is :func:`closedloop.simulate` on Odin's ``scenario`` and is reduced, in its worker, to one
-JSON file ``runs/<key>.json`` with its identity and :func:`run_figures` (tracking metrics over the
-final :data:`WINDOW` seconds, detection delays and false alarms): a campaign is resumable (valid files
-present are skipped; a corrupt, truncated or foreign one is named in a
+JSON file ``runs/<key>.json`` (its SHA-256 beside it in ``<key>.json.sha256``) with its identity and
+:func:`run_figures` (tracking metrics over the final :data:`WINDOW` seconds, detection delays and false
+alarms): a campaign is resumable (valid files present are skipped; a corrupt, truncated, changed or
+foreign one is named in a
 :class:`~benchmarks.runner.ResumeWarning` and recomputed, :func:`read_record`) and its disk use stays
 small. The runs go to a forkserver process pool sized by :func:`benchmarks.workers.worker_count`, whose
 workers die with the campaign, or with ``scheduler`` to a Dask cluster; either way each record comes back
@@ -281,16 +282,20 @@ def execute(run: CampaignRun) -> dict[str, Any]:
 
 
 def read_record(path: Path, run: CampaignRun) -> dict[str, Any]:
-    """The record of ``run`` in ``path``, checked: it parses, and its identity fields are ``run``'s.
+    """The record of ``run`` in ``path``, checked: it still has the checksum written beside it, parses,
+    and its identity fields are ``run``'s.
 
     Raises
     ------
     CorruptResultError
-        Naming ``path`` and what is wrong (truncated JSON, not a record, another run's record).
+        Naming ``path`` and what is wrong (changed since written, truncated JSON, not a record, another
+        run's record).
     """
     try:
-        record = json.loads(path.read_text(encoding="utf-8"))
-    except (ValueError, UnicodeDecodeError) as exc:
+        record = json.loads(atomic.read_verified(path))
+    except atomic.ChecksumError as exc:
+        raise CorruptResultError(str(exc)) from exc
+    except ValueError as exc:  # JSONDecodeError and UnicodeDecodeError are ValueErrors
         raise CorruptResultError(f"{path} is not a readable run record ({exc})") from exc
     if not isinstance(record, dict):
         raise CorruptResultError(f"{path} is not a run record (a JSON {type(record).__name__})")
@@ -349,7 +354,7 @@ def run_campaign(
     with tqdm(total=len(missing), desc="campaign runs", unit="run", disable=not progress) as bar:
         for run, record in completed(execute, missing, jobs, scheduler):
             text = json.dumps(record, indent=1, default=float)
-            atomic.write_text(folder / f"{run.key}.json", text)
+            atomic.write_text(folder / f"{run.key}.json", text, checksum=True)
             records[run] = json.loads(text)  # as a resumed campaign reads it back
             bar.update()
     frame = pd.DataFrame([records[run] for run in todo])

@@ -4,11 +4,13 @@ The work is cut into chunks, one per (allocator, layout, fault), so a worker bui
 and solves every demand of that chunk with it, the way a vehicle would between two fault changes. A
 failing allocator or case never stops the sweep: its rows carry the exception in ``error``. With a
 ``results_dir`` each finished chunk is written at once, atomically (:mod:`benchmarks.atomic`), to
-``results_dir/chunks/<key>.csv``; a rerun with ``resume=True`` reads the chunks already there instead
-of computing them, after checking each (:func:`read_chunk`: it parses, has the columns of a result and
-exactly its chunk's cases in order); a corrupt, truncated or header-only chunk is named in a
-:class:`ResumeWarning` and recomputed. A chunk's key hashes its allocator options and cases, so a changed
-case set is never mistaken for a finished one. Pool workers die with the sweep (:mod:`benchmarks.workers`).
+``results_dir/chunks/<key>.csv``, with its SHA-256 beside it (``<key>.csv.sha256``); a rerun with
+``resume=True`` reads the chunks already there instead of computing them, after checking each
+(:func:`read_chunk`: it still has its checksum, parses, has the columns of a result and exactly its
+chunk's cases in order); a corrupt, truncated, header-only or changed chunk (a single changed digit
+included) is named in a :class:`ResumeWarning` and recomputed. A chunk's key hashes its allocator
+options and cases, so a changed case set is never mistaken for a finished one. Pool workers die with
+the sweep (:mod:`benchmarks.workers`).
 
 Recorded per row: ``thrust``, ``achieved`` = B W T (Eq. 16), ``residual`` = max_j |tau_j - achieved_j|,
 ``magnitude_error`` = |tau - achieved| / |tau|, ``direction_error_deg`` (the angle between tau and
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import io
 import os
 import re
 import warnings
@@ -246,7 +249,7 @@ def run(
         bar.update(sum(len(frames[key]) for key in reused))
         for chunk, frame in completed(run_chunk, todo, jobs, scheduler):
             if folder is not None:
-                atomic.write_csv(frame, folder / f"{chunk.key}.csv")
+                atomic.write_csv(frame, folder / f"{chunk.key}.csv", checksum=True)
             frames[chunk.key] = frame
             bar.update(len(chunk.cases))
     ordered = [frames[chunk.key] for chunk in chunks] or [pd.DataFrame(columns=list(COLUMNS))]
@@ -264,13 +267,17 @@ def read_chunk(path: Path, chunk: Chunk | None = None) -> pd.DataFrame:
     Raises
     ------
     CorruptResultError
-        Naming ``path``, if it does not parse, lacks a result column, or (with ``chunk``) does not hold
-        exactly the chunk's cases in order with one value per vector entry.
+        Naming ``path``, if it does not match the checksum written beside it
+        (:func:`benchmarks.atomic.read_verified`), does not parse, lacks a result column, or (with
+        ``chunk``) does not hold exactly the chunk's cases in order with one value per vector entry.
     """
     try:
-        frame = pd.read_csv(path, dtype={"rescue": str, "status": str, "error": str})
+        text = atomic.read_verified(path)
+        frame = pd.read_csv(io.StringIO(text), dtype={"rescue": str, "status": str, "error": str})
         rows = conform(frame)
-    except (ValueError, KeyError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+    except atomic.ChecksumError as exc:
+        raise CorruptResultError(str(exc)) from exc
+    except (ValueError, KeyError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
         raise CorruptResultError(
             f"{path} is not a readable result chunk ({type(exc).__name__}: {exc})"
         ) from exc

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import sys
 
 import numpy as np
@@ -11,6 +12,7 @@ import pytest
 import allocators
 from benchmarks import runner
 from benchmarks.cases import ODIN, Case, CaseSet, build_cases
+from tests.damage import change_a_digit_in_csv
 
 TINY = {"random_faults": 1, "random_demands": 3, "boundary": 2, "grid_points": 2}
 
@@ -124,3 +126,16 @@ def test_options_reach_the_allocator(cases):
     row = results.results.iloc[0]
     assert row["status"] == "scaled"  # Table 1's scaling column: T = [0.2143 0.3571 0.2143 -1]
     assert row["thrust_2"] == pytest.approx(0.3571, abs=5e-5)
+
+
+def test_resume_recomputes_a_chunk_whose_only_damage_is_one_changed_digit(cases, tmp_path):
+    first = runner.run(cases, ["linf"], jobs=1, progress=False, results_dir=tmp_path)
+    changed = sorted((tmp_path / "chunks").glob("*.csv"))[0]
+    before = pd.read_csv(changed)
+    change_a_digit_in_csv(changed, "thrust_1")
+    after = pd.read_csv(changed)  # well-formed still: same rows and columns, one number differs
+    assert after.shape == before.shape and before.compare(after).shape == (1, 2)  # thrust_1 of one row
+    with pytest.warns(runner.ResumeWarning, match=f"{re.escape(str(changed))} does not match its checksum"):
+        second = runner.run(cases, ["linf"], jobs=1, progress=False, results_dir=tmp_path, resume=True)
+    assert second.rejected == (str(changed),) and list(second.computed) == [changed.stem]
+    pd.testing.assert_frame_equal(comparable(second.results), comparable(first.results))

@@ -163,3 +163,67 @@ def test_in_the_closed_loop_each_rows_delivered_thrust_already_answers_that_rows
     one_step_late = np.concatenate([[0.0, 0.0], delivered[:-2]])
     late = one_step_late + alpha * (np.concatenate([[0.0], command[:-1]]) - one_step_late)
     assert not np.allclose(delivered[free], late[free], atol=1e-6)
+
+
+def test_a_negative_step_ramps_down_at_the_rate_limit_too():
+    fast = ThrusterModel(forward_max=50.0, reverse_max=50.0, rate_limit=10.0)  # 0.1 per 10 ms step
+    thrust = np.zeros(1)
+    seen = []
+    for _ in range(12):
+        thrust = respond(np.array([-1.0]), thrust, 0.01, fast)
+        seen.append(float(thrust[0]))
+    np.testing.assert_allclose(seen, [-0.1 * k for k in range(1, 11)] + [-1.0, -1.0], atol=1e-12)
+
+
+def test_a_rate_limit_below_one_per_second_is_a_slow_thruster_not_an_error():
+    slow = ThrusterModel(forward_max=1.0, reverse_max=1.0, rate_limit=0.5)  # 0.005 per 10 ms step
+    np.testing.assert_allclose(respond(np.array([1.0]), np.zeros(1), 0.01, slow), [0.005], rtol=1e-12)
+
+
+def test_per_thruster_upper_bounds_clip_each_thruster_to_its_own():
+    model = ThrusterModel(forward_max=1.0, reverse_max=1.0)
+    clipped = respond(np.array([0.9, 0.9, -0.9]), np.zeros(3), 0.01, model, upper=np.array([0.5, 1.0, 1.0]))
+    np.testing.assert_allclose(clipped, [0.5, 0.9, -0.9])
+
+
+def test_deliver_honours_per_thruster_bounds_in_the_motor_state_and_the_water():
+    model = ThrusterModel(forward_max=1.0, reverse_max=1.0)
+    lower, upper = np.array([-0.2, -1.0]), np.array([1.0, 0.3])
+    motors, delivered = deliver(
+        np.array([-0.9, 0.9]), np.zeros(2), np.array([0.5, 1.0]), 0.01, model, lower, upper
+    )
+    np.testing.assert_allclose(motors, [-0.2, 0.3])
+    np.testing.assert_allclose(delivered, [-0.1, 0.3])
+
+
+def test_a_command_of_exactly_the_t200s_smallest_thrust_is_delivered():
+    # the dead band is the T200's smallest thrust (0.02 kgf): a command of exactly that much is delivered
+    band = T200_16V.dead_band
+    instant = ThrusterModel(forward_max=1.0, reverse_max=1.0, dead_band=band)
+    np.testing.assert_array_equal(respond(np.array([band, -band]), np.zeros(2), 0.01, instant), [band, -band])
+
+
+def test_without_lag_the_reach_is_the_rate_limits_step():
+    # alpha = 1 without lag: the motor may move by rate * dt, so commands up to that far are unclipped
+    model = ThrusterModel(forward_max=1.0, reverse_max=1.0, rate_limit=10.0)
+    assert command_reach(0.01, model) == pytest.approx(0.1, rel=1e-12)
+    assert command_reach(0.01, LAG_ONLY) == math.inf
+
+
+def test_the_motors_thrust_is_a_float_array_for_integer_commands_and_bounds():
+    model = ThrusterModel(forward_max=1.0, reverse_max=1.0)
+    thrust = respond(np.array([2, -2, 0]), np.zeros(3, dtype=int), 0.01, model, np.array([-1]), np.array([1]))
+    assert thrust.dtype == np.float64
+    np.testing.assert_array_equal(thrust, [1.0, -1.0, 0.0])
+
+
+def test_zero_reverse_thrust_and_zero_rate_limit_are_refused_with_the_field_named():
+    with pytest.raises(ValueError, match="thrust limits must be positive"):
+        ThrusterModel(forward_max=1.0, reverse_max=0.0)
+    with pytest.raises(ValueError, match="rate_limit"):
+        ThrusterModel(forward_max=1.0, reverse_max=1.0, rate_limit=0.0)
+
+
+def test_a_motor_state_of_the_wrong_shape_is_named_with_both_shapes():
+    with pytest.raises(ValueError, match=r"shape \(8,\), got \(1,\)"):
+        deliver(np.zeros(8), np.zeros(1), np.ones(8), 0.01, T200_16V)
