@@ -25,13 +25,15 @@ def test_a_checksummed_file_reads_back_as_written_and_its_checksum_is_sha256sums
 def test_a_single_changed_digit_is_caught_and_the_file_named(tmp_path):
     path = atomic.write_text(tmp_path / "chunk.csv", TEXT, checksum=True)
     path.write_text(TEXT.replace("0.0123456789", "0.0123456788"))  # still a valid CSV of the same shape
-    with pytest.raises(atomic.ChecksumError, match="chunk.csv does not match its checksum"):
+    with pytest.raises(atomic.ChecksumError, match=r"chunk\.csv does not match its checksum"):
         atomic.read_verified(path)
 
 
 def test_a_file_without_its_checksum_is_refused(tmp_path):
     path = atomic.write_text(tmp_path / "chunk.csv", TEXT)  # written without a checksum
-    with pytest.raises(atomic.ChecksumError, match=r"chunk.csv has no readable checksum in chunk.csv.sha256"):
+    with pytest.raises(
+        atomic.ChecksumError, match=r"chunk\.csv has no readable checksum in chunk\.csv\.sha256"
+    ):
         atomic.read_verified(path)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -11,6 +12,8 @@ import pytest
 
 from auv_alloc.cli import main
 from benchmarks import campaign
+from benchmarks.runner import ResumeWarning
+from tests.damage import change_a_digit_in_json
 
 
 def test_the_grid_adds_one_blind_run_per_cell_and_ideal_gets_one_seed():
@@ -38,6 +41,24 @@ def test_a_campaign_resumes_from_its_run_files(tmp_path):
     again = campaign.run_campaign(runs, tmp_path, jobs=1)
     assert (again.computed, again.reused) == (0, 2)
     pd.testing.assert_frame_equal(first.results, again.results)
+
+
+def test_a_run_record_whose_only_damage_is_one_changed_digit_is_named_and_recomputed(tmp_path):
+    runs = campaign.grid(conditions=("ideal",), thrusts=(80.0,), knowledge=("true",), duration=1.0)
+    first = campaign.run_campaign(runs, tmp_path, jobs=1)
+    changed = sorted((tmp_path / "runs").glob("*.json"))[0]
+    before = json.loads(changed.read_text())
+    change_a_digit_in_json(changed, "rms_position_error")
+    after = json.loads(changed.read_text())  # a valid record of the same run, one number differs
+    assert [key for key in before if json.dumps(before[key]) != json.dumps(after[key])] == [
+        "rms_position_error"
+    ]
+    with pytest.warns(ResumeWarning, match=f"{re.escape(str(changed))} does not match its checksum"):
+        again = campaign.run_campaign(runs, tmp_path, jobs=1)
+    assert (again.computed, again.reused) == (1, 1)
+    pd.testing.assert_frame_equal(
+        again.results.drop(columns="wall_time"), first.results.drop(columns="wall_time")
+    )
 
 
 def _results() -> pd.DataFrame:
@@ -177,6 +198,8 @@ def test_a_campaign_on_a_real_dask_cluster_gives_the_process_pool_s_results(tmp_
                 process.wait()
     measured = ["wall_time"]
     pd.testing.assert_frame_equal(on_dask.results.drop(columns=measured), pooled.drop(columns=measured))
+
+
 # -- the BlueROV2 Heavy's grid ----------------------------------------------------------------------------
 
 

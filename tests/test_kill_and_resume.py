@@ -2,9 +2,10 @@
 
 Each test runs the command uninterrupted for the reference, then again in a child process of its own
 session that is killed with SIGKILL once its first result file is on disk. No process of that session
-may be left (workers, forkserver, resource tracker), a result file is then corrupted (truncated, or
-header-only), and the resumed run must name it, recompute it and give the uninterrupted run's rows
-(solve and wall times aside, which are measured, not computed).
+may be left (workers, forkserver, resource tracker), a result file is then corrupted (truncated,
+header-only, or one digit of one number changed, which leaves it well-formed: only its checksum tells),
+and the resumed run must name it, recompute it and give the uninterrupted run's rows (solve and wall
+times aside, which are measured, not computed).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import pytest
 
 from auv_alloc.cli import main
 from benchmarks.runner import ResumeWarning
+from tests.damage import change_a_digit_in_csv, change_a_digit_in_json
 
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
@@ -84,10 +86,13 @@ def test_bench_killed_then_resumed_over_a_corrupt_chunk_gives_the_uninterrupted_
     truncated.write_bytes(truncated.read_bytes()[: truncated.stat().st_size // 2])
     messages = _resumed([*arguments, "--jobs", "2", "--resume", "--out", str(out)])
     assert any(str(truncated) in message for message in messages)
-    header_only = sorted((out / "chunks").glob("*.csv"))[-1]
+    chunks = sorted((out / "chunks").glob("*.csv"))
+    header_only, changed = chunks[-1], chunks[1]
     header_only.write_text(header_only.read_text().splitlines()[0] + "\n")
+    change_a_digit_in_csv(changed, "thrust_1")
     messages = _resumed([*arguments, "--jobs", "1", "--resume", "--out", str(out)])
     assert [message for message in messages if str(header_only) in message]
+    assert [message for message in messages if f"{changed} does not match its checksum" in message]
     capsys.readouterr()
     reference = pd.read_csv(tmp_path / "reference" / "results.csv").drop(columns="solve_time")
     resumed = pd.read_csv(out / "results.csv").drop(columns="solve_time")
@@ -104,7 +109,12 @@ def test_campaign_killed_then_resumed_over_a_corrupt_run_file_gives_the_uninterr
     record = sorted((out / "runs").glob("*.json"))[0]
     record.write_text(record.read_text()[:200])  # a cut JSON document
     messages = _resumed([*arguments, "--jobs", "2", "--out", str(out)])
-    assert any(str(record) in message and "not a readable run record" in message for message in messages)
+    # "does not match its checksum", or "has no readable checksum" if the kill fell between the two writes
+    assert any(f"{record} " in message and "checksum" in message for message in messages)
+    changed = sorted((out / "runs").glob("*.json"))[-1]  # then one digit of a finished record
+    change_a_digit_in_json(changed, "rms_position_error")
+    messages = _resumed([*arguments, "--jobs", "2", "--out", str(out)])
+    assert any(f"{changed} does not match its checksum" in message for message in messages)
     capsys.readouterr()
     reference = pd.read_csv(tmp_path / "reference" / "results.csv").drop(columns="wall_time")
     resumed = pd.read_csv(out / "results.csv").drop(columns="wall_time")
