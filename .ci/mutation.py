@@ -1,6 +1,7 @@
 """Mutation testing with mutmut, one module at a time, each against only the tests that cover it.
 
     python .ci/mutation.py allocators/pseudo_inverse.py [--jobs 2]
+    python .ci/mutation.py plant/rigid_body.py --only 'plant.rigid_body.x__six__mutmut_*'
     python .ci/mutation.py --list
 
 Not part of CI (it is CPU-heavy: one test run per mutant). For each module it copies the checkout's
@@ -40,7 +41,11 @@ PACKAGES: tuple[str, ...] = (
 MODULES: dict[str, tuple[str, ...]] = {
     "allocators/pseudo_inverse.py": ("tests/test_pseudo_inverse.py", "tests/test_paper_tables.py"),
     "qpso/swarm.py": ("tests/test_qpso.py",),
-    "allocators/exact.py": ("tests/test_exact.py", "tests/test_linf.py"),
+    "allocators/exact.py": (  # the 2000-case LP agreement runs in its 48-case form here
+        "tests/test_exact.py",
+        "--deselect=tests/test_exact.py::test_map_agrees_with_independent_lp_on_random_faults_bounds_and_demands",
+        "--deselect=tests/test_exact.py::test_degenerate_faces_give_the_lexicographic_minimax_thrust",
+    ),
     "plant/rigid_body.py": (
         "tests/test_rigid_body.py",
         "tests/test_vehicles.py",
@@ -110,8 +115,9 @@ def config(module: str, tests: tuple[str, ...]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run(module: str, jobs: int) -> int:
-    """Mutate ``module`` in a scratch copy of the checkout; print the survivors; mutmut's exit code."""
+def run(module: str, jobs: int, only: tuple[str, ...] = ()) -> int:
+    """Mutate ``module`` in a scratch copy of the checkout (only the mutants named or matched by the
+    ``only`` globs, if any); print the survivors and the counts; mutmut's exit code."""
     if module not in MODULES:
         raise SystemExit(f"no test selection for {module!r}; known: {', '.join(MODULES)}")
     tracked = subprocess.run(
@@ -126,16 +132,26 @@ def run(module: str, jobs: int) -> int:
                 shutil.copy2(ROOT / name, target)
         (work / "setup.cfg").write_text(config(module, MODULES[module]))
         mutmut = [sys.executable, "-m", "mutmut"]
-        code = subprocess.run([*mutmut, "run", "--max-children", str(jobs)], cwd=work, check=False).returncode
-        results = subprocess.run([*mutmut, "results"], cwd=work, check=False, capture_output=True, text=True)
-        lines = results.stdout.splitlines()
-        survivors = [line.split(":")[0].strip() for line in lines if "survived" in line or "no tests" in line]
+        code = subprocess.run(
+            [*mutmut, "run", "--max-children", str(jobs), *only], cwd=work, check=False
+        ).returncode
+        results = subprocess.run(
+            [*mutmut, "results", "--all", "true"], cwd=work, check=False, capture_output=True, text=True
+        )
+        status = dict(line.strip().rsplit(": ", 1) for line in results.stdout.splitlines() if ": " in line)
+        survivors = [name for name, verdict in status.items() if verdict in ("survived", "no tests")]
         for name in survivors:  # each survivor's diff, to judge it (a missing test, or equivalent)
             reason = EQUIVALENT.get(name)
             print(f"\n=== {name}" + (f"  (equivalent: {reason})" if reason else ""), flush=True)
             subprocess.run([*mutmut, "show", name], cwd=work, check=False)
         listed = sum(name in EQUIVALENT for name in survivors)
-        print(f"\n{module}: {len(survivors)} survived, {listed} of them listed as equivalent")
+        tested = [verdict for verdict in status.values() if verdict != "not checked"]
+        killed = sum(verdict in ("killed", "timeout") for verdict in tested)
+        rate = killed / max(len(tested) - listed, 1)
+        print(
+            f"\n{module}: {len(tested)} mutants tested, {killed} killed, {len(survivors)} survived "
+            f"({listed} of them listed as equivalent): {rate:.1%} of the non-equivalent ones killed"
+        )
         return code
 
 
@@ -144,12 +160,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("module", nargs="?", help="e.g. allocators/pseudo_inverse.py")
     parser.add_argument("--jobs", type=int, default=2, help="mutants tested at once (default 2)")
     parser.add_argument("--list", action="store_true", help="the modules and their tests")
+    parser.add_argument("--only", nargs="+", default=(), help="mutant names or globs to test (default all)")
     args = parser.parse_args(argv)
     if args.list or args.module is None:
         for module, tests in MODULES.items():
             print(f"{module}: {' '.join(tests)}")
         return 0
-    return run(args.module, args.jobs)
+    return run(args.module, args.jobs, tuple(args.only))
 
 
 if __name__ == "__main__":

@@ -88,19 +88,19 @@ def _range_projector(a: np.ndarray) -> np.ndarray:
     return a @ np.linalg.lstsq(a, np.eye(a.shape[0]), rcond=1e-10)[0]
 
 
-@pytest.mark.parametrize("name", sorted(LAYOUTS))
-def test_map_agrees_with_independent_lp_on_random_faults_bounds_and_demands(name):
+def _agreement_with_lp(name: str, scenarios: int, per_scenario: int) -> tuple[int, int]:
+    """Check the map against the LP oracles on random faults, bounds and demands; (cases, attained)."""
     b = LAYOUTS[name]
     rng = np.random.default_rng(sum(map(ord, name)))
     cases = attained = 0
-    for index in range(50):
+    for index in range(scenarios):
         weights, lower, upper = _scenario(b, rng, index)
         a = b * weights
         exact = ExactMap.build(b, weights, lower, upper)
         assert exact.explicit
         alive = weights > 0
         projector = _range_projector(a[:, alive])
-        demands = _demands(a, lower, upper, rng, 40) @ projector.T
+        demands = _demands(a, lower, upper, rng, per_scenario) @ projector.T
         batch = exact.thrust_many(demands)
         for tau, rowwise in zip(demands, batch, strict=True):
             cases += 1
@@ -122,7 +122,21 @@ def test_map_agrees_with_independent_lp_on_random_faults_bounds_and_demands(name
                 assert scale == pytest.approx(1.0 / optimum, rel=1e-9)
                 np.testing.assert_allclose(achieved, tau / optimum, rtol=0, atol=1e-9)
                 assert utilisation(thrust, lower, upper) == pytest.approx(1.0, rel=1e-9)
+    return cases, attained
+
+
+@pytest.mark.parametrize("name", sorted(LAYOUTS))
+def test_map_agrees_with_independent_lp_on_random_faults_bounds_and_demands(name):
+    cases, attained = _agreement_with_lp(name, 50, 40)
     assert cases == 2000 and 300 < attained < 1700
+
+
+@pytest.mark.parametrize("name", sorted(LAYOUTS))
+def test_map_agrees_with_independent_lp_on_a_few_faults_inside_and_beyond_the_attainable_set(name):
+    """The same check on 6 scenarios of 8 demands (1, 2 and 3 of them with a dead thruster): seconds, so
+    that the mutation test (.ci/mutation.py) can run it once per mutant."""
+    cases, attained = _agreement_with_lp(name, 6, 8)
+    assert cases == 48 and 0 < attained < 48
 
 
 @pytest.mark.parametrize(("weights", "demand", "qpso", "optimum"), TABLES, ids=["table1", "table2"])
