@@ -94,6 +94,39 @@ EQUIVALENT: dict[str, str] = {
     ),
     "plant.thruster_dynamics.x_respond__mutmut_15": "a dead band of 0 zeroes |T_c| < 0, i.e. nothing",
     **dict.fromkeys(
+        [f"plant.rigid_body.x__coriolis__mutmut_{n}" for n in (2, 4)],
+        "_cross reads entries 0-2 only: a fourth entry in a or v1 is never read",
+    ),
+    **dict.fromkeys(
+        [f"plant.rigid_body.x__coriolis__mutmut_{n}" for n in (10, 13, 22)]
+        + [f"plant.rigid_body.x__relative_net__mutmut_{n}" for n in (24, 27, 43)],
+        "zip's strict only matters for unequal lengths; both lists have 3 (6) entries by construction",
+    ),
+    "plant.rigid_body.x__relative_net__mutmut_3": "[:4] of the 3-entry current: the loop reads 0-2 only",
+    "plant.rigid_body.x__relative_net__mutmut_51": "a 7th default reference speed is never read (DOFs 0-5)",
+    "plant.rigid_body.x_check_pitch__mutmut_3": (
+        "< vs <= 1e-6: no double theta near +-90 deg gives |cos| == 1e-6"
+    ),
+    **dict.fromkeys(
+        [f"plant.rigid_body.x_rhs__mutmut_{n}" for n in (3, 5, 10, 12)],
+        "numbers without dtype=float: ints meet float coefficients in every term, same floats out",
+    ),
+    **dict.fromkeys(
+        [f"plant.rigid_body.x_casadi_rhs__mutmut_{n}" for n in (7, 8, 15, 16)],
+        "an SX symbol's display name; the Function's input names (state, tau) are set apart",
+    ),
+    **dict.fromkeys(
+        [
+            f"plant.rigid_body.x_{function}__mutmut_4"
+            for function in ("kinematics", "inverse_kinematics", "inverse_kinematics_rate")
+        ],
+        "eta[3:7] of a 6-entry eta is eta[3:6]",
+    ),
+    **dict.fromkeys(
+        [f"plant.rigid_body.x_coriolis_matrix__mutmut_{n}" for n in (3, 5)],
+        "nu only meets the float mass matrix in products: same floats",
+    ),
+    **dict.fromkeys(
         [f"plant.thruster_dynamics.x_deliver__mutmut_{n}" for n in (26, 28)],
         "the product with the float thrust makes any numeric weights float: same delivered thrust",
     ),

@@ -70,13 +70,12 @@ def _triple(values: Any, name: str) -> tuple[float, float, float]:
     return x, y, z
 
 
-def _six(values: Any, name: str, *, positive: bool = False) -> tuple[float, ...]:
+def _six(values: Any, name: str) -> tuple[float, ...]:
     array = np.asarray(values, dtype=float)
     if array.shape != (6,) or not np.all(np.isfinite(array)):
         raise ValueError(f"RigidBodyParameters.{name} must be 6 finite numbers, got {values!r}")
-    if np.any(array < 0.0) or (positive and np.any(array <= 0.0)):
-        kind = "positive" if positive else "non-negative"
-        raise ValueError(f"RigidBodyParameters.{name} must be {kind} (magnitudes), got {values!r}")
+    if np.any(array < 0.0):
+        raise ValueError(f"RigidBodyParameters.{name} must be non-negative (magnitudes), got {values!r}")
     return tuple(array.tolist())
 
 
