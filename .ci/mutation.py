@@ -122,6 +122,7 @@ EQUIVALENT: dict[str, str] = {
         ],
         "eta[3:7] of a 6-entry eta is eta[3:6]",
     ),
+    "plant.rigid_body.x_inverse_kinematics_rate__mutmut_22": "eta' only meets the float T^-1: same floats",
     **dict.fromkeys(
         [f"plant.rigid_body.x_coriolis_matrix__mutmut_{n}" for n in (3, 5)],
         "nu only meets the float mass matrix in products: same floats",
