@@ -378,3 +378,61 @@ def test_map_is_positively_homogeneous_and_odd_under_symmetric_bounds(name):
         assert exact.optimum(scale * tau) == pytest.approx(scale * 0.5, rel=1e-12)
         np.testing.assert_allclose(exact.thrust(scale * tau), scale * exact.thrust(tau), atol=1e-12)
         np.testing.assert_allclose(exact.thrust(-tau), -exact.thrust(tau), atol=1e-12)
+
+
+def test_direction_preserving_divides_each_row_by_its_own_utilisation_under_asymmetric_bounds():
+    lower, upper = np.array([-0.5, -2.0]), np.array([1.0, 1.0])
+    # hand: u([-1, 0.5]) = max(-1/1, -1/-0.5, 0.5/1, 0.5/-2) = 2, so it halves; u([0.5, -0.5]) = 0.5 < 1 stays
+    rows = direction_preserving(np.array([[-1.0, 0.5], [0.5, -0.5]]), lower, upper)
+    np.testing.assert_allclose(rows, [[-0.5, 0.25], [0.5, -0.5]], rtol=1e-15)
+    np.testing.assert_allclose(direction_preserving(np.array([-1.0, 0.5]), lower, upper), [-0.5, 0.25])
+    np.testing.assert_array_equal(direction_preserving(np.array([0.2, 0.1]), lower, upper), [0.2, 0.1])
+
+
+def test_a_mixed_batch_on_a_layout_short_of_a_dof_is_judged_row_by_row_on_its_own_distance():
+    weights, lower, upper = np.array([1.0, 1.0, 0.0, 0.0]), -np.ones(4), np.ones(4)
+    a = ODIN_EFFECTIVENESS * weights
+    inside = a @ np.array([0.3, -0.2, 0.0, 0.0])
+    inside /= np.linalg.norm(inside)
+    normal = np.linalg.svd(a)[0][:, 2]  # orthogonal to range(B W) = span(a_1, a_2)
+    assert np.linalg.norm(normal @ a) < 1e-14
+    batch = np.array([np.zeros(3), 0.01 * inside, 100.0 * inside, 0.01 * (inside + 1e-7 * normal)])
+    # the last row is off the range by 1e-7 of its size (> RANGE_TOL = 1e-9): inf, whatever its neighbours
+    expected = [0.0, utilisation_lp(a, batch[1], lower, upper), utilisation_lp(a, batch[2], lower, upper)]
+    gauge = attainable(ODIN_EFFECTIVENESS, weights).gauge(batch)
+    np.testing.assert_allclose(gauge[:3], expected, rtol=1e-9)
+    assert gauge[3] == np.inf
+
+
+def test_with_every_thruster_dead_the_gauge_is_zero_at_zero_and_infinite_elsewhere():
+    zone = attainable(ODIN_EFFECTIVENESS, np.zeros(4))
+    np.testing.assert_array_equal(zone.gauge(np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]])), [0.0, np.inf])
+    np.testing.assert_array_equal(zone.vertices(), np.zeros((1, 3)))
+
+
+def test_one_live_thruster_spans_a_segment_from_its_lower_to_its_upper_bound():
+    weights, column = np.array([1.0, 0.0, 0.0, 0.0]), ODIN_EFFECTIVENESS[:, 0]
+    zone = attainable(ODIN_EFFECTIVENESS, weights, (-0.5, 1.0))
+    np.testing.assert_allclose(
+        sorted(zone.vertices().tolist()), sorted([(-0.5 * column).tolist(), column.tolist()])
+    )
+    assert zone.gauge(-0.25 * column) == pytest.approx(0.5, rel=1e-12)  # T_1 = -0.25 = 0.5 lower
+    thrust, optimum = ExactMap.build(ODIN_EFFECTIVENESS, weights, -0.5, 1.0).solve(0.5 * column)
+    np.testing.assert_allclose(thrust, [0.5, 0.0, 0.0, 0.0], atol=1e-12)
+    assert optimum == pytest.approx(0.5, rel=1e-12)
+
+
+def test_the_vertices_of_a_ten_thruster_layout_beyond_one_block_of_corners_are_scipys_hull():
+    b = np.random.default_rng(5).normal(size=(3, 10))  # 1024 corners: two blocks of 512
+    zone = attainable(b)
+    vertices = zone.vertices()
+    corners = np.array(list(itertools.product((-1.0, 1.0), repeat=10))) @ b.T
+    hull = corners[ConvexHull(corners).vertices]
+    assert len(vertices) == len(hull) == 2 * (1 + 9 + comb(9, 2))  # general position: 2 sum C(n-1, j<k)
+    assert np.linalg.norm(hull[:, None] - vertices[None], axis=2).min(axis=1).max() < 1e-12
+    assert zone.contains(vertices).all() and zone.contains(vertices[0]) is True
+
+
+def test_a_demand_of_the_wrong_length_is_named_with_its_shape():
+    with pytest.raises(LayoutError, match=r"demands must have shape \(3,\) or \(N, 3\), got \(2,\)"):
+        attainable(ODIN_EFFECTIVENESS).gauge([0.1, 0.2])
