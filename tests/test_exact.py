@@ -436,3 +436,9 @@ def test_the_vertices_of_a_ten_thruster_layout_beyond_one_block_of_corners_are_s
 def test_a_demand_of_the_wrong_length_is_named_with_its_shape():
     with pytest.raises(LayoutError, match=r"demands must have shape \(3,\) or \(N, 3\), got \(2,\)"):
         attainable(ODIN_EFFECTIVENESS).gauge([0.1, 0.2])
+
+
+def test_vertex_enumeration_beyond_its_corner_limit_is_refused_with_the_limit_named():
+    zone = attainable(np.random.default_rng(6).normal(size=(3, 15)))  # 2^15 corners > MAX_CORNERS = 2^14
+    with pytest.raises(LayoutError, match="vertex enumeration is limited to 16384 corners"):
+        zone.vertices()
