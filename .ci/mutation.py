@@ -131,6 +131,25 @@ EQUIVALENT: dict[str, str] = {
         [f"plant.thruster_dynamics.x_deliver__mutmut_{n}" for n in (26, 28)],
         "the product with the float thrust makes any numeric weights float: same delivered thrust",
     ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_direction_preserving__mutmut_{n}" for n in (3, 5)]
+        + [f"allocators.exact.x__as_rows__mutmut_{n}" for n in (3, 5)],
+        "numbers without dtype=float: the first division or product by float bounds or maps makes them float",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_direction_preserving__mutmut_{n}" for n in (8, 10, 19)],
+        "u's initial (0, 1 or none for m >= 1) is absorbed by the max(u, 1) that follows",
+    ),
+    "allocators.exact.x_direction_preserving__mutmut_21": "1-D T through the 2-D branch: same T / max(u, 1)",
+    **dict.fromkeys(
+        [f"allocators.exact.xǁ_Reducedǁoff_range__mutmut_{n}" for n in (4, 6)],
+        "float zeros instead of False: np.where reads them as False alike",
+    ),
+    "allocators.exact.xǁAttainableǁgauge__mutmut_11": "rank 0: off_range then sets every nonzero row to inf",
+    **dict.fromkeys(
+        [f"allocators.exact.xǁAttainableǁvertices__mutmut_{n}" for n in (19, 21, 28)],
+        "corner flags as 0/1 (or 0/2) integers: np.where reads them as the same booleans",
+    ),
 }
 
 

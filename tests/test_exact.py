@@ -442,3 +442,18 @@ def test_vertex_enumeration_beyond_its_corner_limit_is_refused_with_the_limit_na
     zone = attainable(np.random.default_rng(6).normal(size=(3, 15)))  # 2^15 corners > MAX_CORNERS = 2^14
     with pytest.raises(LayoutError, match="vertex enumeration is limited to 16384 corners"):
         zone.vertices()
+
+
+def test_beyond_max_facets_the_gauge_is_the_lps_on_asymmetric_bounds_and_a_lost_dof(monkeypatch):
+    from allocators import exact as module
+
+    monkeypatch.setattr(module, "MAX_FACETS", 2)
+    lower, upper = np.array([-0.6, -1.1, -1.4, -0.9]), np.array([1.2, 0.7, 0.9, 1.1])
+    rng = np.random.default_rng(8)
+    for weights in (np.array([1.0, 0.6, 1.0, 0.8]), np.array([1.0, 1.0, 0.0, 0.0])):
+        zone = module.attainable(ODIN_EFFECTIVENESS, weights, (lower, upper))
+        assert zone.facets is None
+        a = ODIN_EFFECTIVENESS * weights
+        demands = rng.uniform(-1.0, 1.0, size=(4, 4)) @ a.T  # in range(B W) by construction
+        expected = [utilisation_lp(a, tau, lower, upper) for tau in demands]
+        np.testing.assert_allclose(zone.gauge(demands), expected, rtol=1e-9)
