@@ -38,7 +38,7 @@ from allocators.guard import BOUND_SLACK, LARGE_DEMAND, dead_thrust, in_bounds
 from allocators.kernel_map import ExactSolver, weighted_map
 from allocators.odin import ODIN_EFFECTIVENESS
 from allocators.rank import alive, effective_rank
-from allocators.results import Allocation, AllocationBatch, BatchSolution, Outcome, Solution
+from allocators.results import Allocation, AllocationBatch, BatchSolution, Outcome, Rescue, Solution
 from allocators.validation import (
     check_bounds,
     check_box,
@@ -142,19 +142,35 @@ class Plan(Shaped, _Immutable, metaclass=Frozen):
     bounded: ClassVar[bool] = False
 
     def __init__(self, allocator: Allocator, weights: np.ndarray) -> None:
-        self.effectiveness = allocator.effectiveness
-        self.weights = _read_only(weights)
-        self.lower, self.upper = allocator.lower, allocator.upper
-        self.bounds = (self.lower, self.upper)
-        self.limits = (self.lower.tolist(), self.upper.tolist())  # the same, as floats: the net's quick check
-        self.tolerance = allocator.tolerance
-        self.method = allocator.method
-        self._allocator = allocator  # the safety net answers a batch row under that row's own weights
-        self.effective = _read_only(self.effectiveness * self.weights)
-        mask = alive(self.effectiveness, self.weights)
+        w = _read_only(weights)
+        mask = alive(allocator.effectiveness, w, allocator.column_norms)
         mask.setflags(write=False)
-        self.alive = mask
-        self.rank_deficient = allocator.loses_rank(mask)
+        rank_deficient = allocator.loses_rank(mask)
+        vars(self).update(  # one update, not a dozen checked setattr calls: a plan per weight vector is cheap
+            effectiveness=allocator.effectiveness,
+            weights=w,
+            lower=allocator.lower,
+            upper=allocator.upper,
+            bounds=allocator.bounds,
+            limits=allocator.limits,  # the same, as floats: the net's quick check
+            tolerance=allocator.tolerance,
+            method=allocator.method,
+            _allocator=allocator,  # the safety net answers a batch row under that row's own weights
+            alive=mask,
+            rank_deficient=rank_deficient,
+        )
+        # the fields every result of this plan shares (Allocation.assemble)
+        self._common = {
+            "effectiveness": allocator.effectiveness,
+            "rank_deficient": rank_deficient,
+            "method": allocator.method,
+            "tolerance": allocator.tolerance,
+        }
+
+    @cached_property
+    def effective(self) -> np.ndarray:
+        """B diag(w), read-only (derived on first use)."""
+        return _read_only(self.effectiveness * self.weights)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(method={self.method!r}, weights={self.weights.tolist()})"
@@ -313,23 +329,25 @@ class Plan(Shaped, _Immutable, metaclass=Frozen):
         scaled = guard.tame(tau)
         start = time.perf_counter()
         solution = guard.answer(self, scaled, box, lambda: self._solve(scaled, box))
-        elapsed = time.perf_counter() - start
+        return self._result(solution, tau, weights, box, time.perf_counter() - start)
+
+    def _result(
+        self, solution: Solution, tau: np.ndarray, weights: np.ndarray, box: Box | None, elapsed: float
+    ) -> Allocation:
+        """The :class:`Allocation` of a checked ``solution`` for demand ``tau``."""
         outcome = solution.outcome
         return Allocation.assemble(
+            self._common,
             thrust=solution.thrust,
             demand=tau,
             weights=weights,
             outcome=outcome if type(outcome) is Outcome else Outcome(outcome),
-            rank_deficient=self.rank_deficient,
             fallback=solution.fallback,
             stage=solution.stage,
             rescue=solution.rescue,
-            method=self.method,
             iterations=int(solution.iterations),
             solve_time=elapsed,
-            effectiveness=self.effectiveness,
             bounds=self.bounds if box is None else box,
-            tolerance=self.tolerance,
         )
 
     def _plans_of(self, weights: np.ndarray) -> Callable[[int], Plan]:
@@ -380,6 +398,66 @@ class Plan(Shaped, _Immutable, metaclass=Frozen):
             solve_time=np.full(rows, elapsed / max(rows, 1)),
             effectiveness=self.effectiveness,
             bounds=(self.lower, self.upper),
+            tolerance=self.tolerance,
+        )
+
+    def _coded_batch(
+        self,
+        taus: np.ndarray,
+        weights: np.ndarray,
+        solve: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+        row_plan: Callable[[int], Plan] | None = None,
+        otherwise: Callable[[], AllocationBatch] | None = None,
+    ) -> AllocationBatch:
+        """The checked batch of a method whose batch call checks its own rows: ``solve(taus)`` gives
+        (thrust (N, m), codes (N,) int8), each row's :class:`Outcome` code or
+        :data:`allocators.kernel.UNSAFE_CODE` where the thrust is not finite and within the static bounds
+        (``linf``'s compiled kernel checks in the pass that computes the thrust). Those rows go to the
+        safety net (:func:`guard.checked`, under the row's plan ``row_plan(i)``, default this one), which
+        records why; if the call raises, ``otherwise()`` answers instead (default :meth:`_batch`, whose net
+        solves row by row if the method's batch raises again). Fields that no row changed are
+        shared read-only arrays (``np.broadcast_to``), so N rows cost their thrust and codes alone.
+        """
+        rows = taus.shape[0]
+        start = time.perf_counter()
+        try:
+            thrust, outcome = solve(taus)
+        except Exception:  # the generic path, through the net
+            return self._batch(taus, weights) if otherwise is None else otherwise()
+        unsafe = np.flatnonzero(outcome < 0)
+        none = np.broadcast_to(np.array(None, dtype=object), (rows,))
+        fallback, stage, rescue = none, none, np.broadcast_to(np.int8(Rescue.NONE), (rows,))
+        iterations = np.broadcast_to(np.int64(0), (rows,))
+        if unsafe.size:
+            fallback, stage, rescue, iterations = (np.array(a) for a in (fallback, stage, rescue, iterations))
+            plan_of = row_plan or (lambda _: self)
+            for row in unsafe:
+                index = int(row)
+                wrong = Solution(thrust[index], Outcome.OPTIMAL)
+                single = guard.checked(plan_of(index), guard.tame(taus[index]), None, wrong)
+                thrust[index], outcome[index], iterations[index] = (
+                    single.thrust,
+                    single.outcome,
+                    single.iterations,
+                )
+                fallback[index], stage[index], rescue[index] = single.fallback, single.stage, single.rescue
+        elapsed = time.perf_counter() - start
+        shared = weights.strides[0] == 0
+        kept = np.broadcast_to(weights[0].copy(), weights.shape) if shared and rows else np.array(weights)
+        return AllocationBatch(
+            thrust=thrust,
+            demand=taus,
+            weights=kept,
+            outcome=outcome,
+            rank_deficient=np.broadcast_to(np.bool_(self.rank_deficient), (rows,)),
+            fallback=fallback,
+            stage=stage,
+            rescue=rescue,
+            method=self.method,
+            iterations=iterations,
+            solve_time=np.broadcast_to(elapsed / max(rows, 1), (rows,)),
+            effectiveness=self.effectiveness,
+            bounds=self.bounds,
             tolerance=self.tolerance,
         )
 
@@ -473,6 +551,11 @@ class Allocator(Shaped, _Immutable, metaclass=Frozen):
             raise OptionError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
         self.tolerance = float(tolerance)
         self.lower, self.upper = check_bounds(bounds, self.thrusters)
+        self.bounds = (self.lower, self.upper)
+        self.limits = (self.lower.tolist(), self.upper.tolist())  # as floats: the net's quick check
+        norms = np.linalg.norm(self.effectiveness, axis=0)
+        norms.setflags(write=False)
+        self.column_norms = norms  # ||b_i||, for the dead-thruster rule of every plan
         self.symmetric = bool(np.all(self.lower == -self.upper))
         self._method = self.default_method()
         self._plans = PlanCache(self)
@@ -544,7 +627,7 @@ class Allocator(Shaped, _Immutable, metaclass=Frozen):
         taus = check_demands(demands, self.dofs)
         w = check_weights(weights, self.thrusters, rows=taus.shape[0])
         rows = taus.shape[0]
-        if rows == 0 or np.all(w == w[0]):
+        if rows == 0 or w.strides[0] == 0 or np.all(w == w[0]):  # stride 0: one vector broadcast
             shared = np.ones(self.thrusters) if rows == 0 else w[0]
             return self._plans(shared)._batch(taus, w)
         return self._rows_with_own_weights(taus, w)

@@ -41,7 +41,16 @@ import numpy as np
 from allocators import exact
 from allocators.rank import rank_of_singular_values
 
-__all__ = ["MAX_PLANES", "FlatTables", "Structure", "evaluate", "evaluate_many", "flat_tables", "structure"]
+__all__ = [
+    "MAX_PLANES",
+    "UNSAFE_CODE",
+    "FlatTables",
+    "Structure",
+    "evaluate",
+    "evaluate_many",
+    "flat_tables",
+    "structure",
+]
 
 #: Planes (all nesting levels) at most in one layout's tables: C(24, 5) = 42,504 planes of a generic 6 x 24
 #: layout fit; beyond, callers solve each demand by LP.
@@ -50,6 +59,9 @@ MAX_PLANES = 100_000
 MAX_SUBSETS = 200_000
 #: Structures kept (one per distinct effectiveness matrix, least recently used first out).
 STRUCTURE_CACHE = 16
+#: The row code of a thrust that failed the safety net's check (not finite, or outside its bounds), beside
+#: the :class:`allocators.results.Outcome` codes in a batch's codes (the compiled kernel writes it too).
+UNSAFE_CODE = -1
 
 
 class TooLarge(Exception):
@@ -259,18 +271,21 @@ class Structure:
         support[:, 1] = np.maximum(-proj * high, -proj * low)
         self.support = _frozen(support)
         self.gather = _frozen(gather)
-        # the same supports against global thruster indices: d = dense @ w, one product per plan
-        dense = np.zeros((p, 2, t.thrusters + 1))
-        index = (np.arange(p)[:, None, None], np.arange(2)[None, :, None], gather[:, None, :])
-        np.add.at(dense, index, support)
+        # the same supports against global thruster indices, side-major (d(+h) of every plane, then
+        # d(-h)): d = dense @ w, one product per plan
+        dense = np.zeros((2, p, t.thrusters + 1))
+        index = (np.arange(2)[:, None, None], np.arange(p)[None, :, None], gather[None, :, :])
+        np.add.at(dense, index, np.transpose(support, (1, 0, 2)))
         self.dense = _frozen(dense[:, :, : t.thrusters].reshape(2 * p, t.thrusters))
         self.plane_level = _frozen(plane_level)
         self._valid: OrderedDict[bytes, np.ndarray | None] = OrderedDict()
         self._lock = threading.Lock()
 
     def offsets(self, weights: np.ndarray, valid: np.ndarray) -> np.ndarray:
-        """(P, 2) offsets d(+h), d(-h) for the weights (m,) (dead thrusters 0); inf for invalid planes."""
-        d = (self.dense @ weights).reshape(-1, 2)
+        """(P, 2) offsets d(+h), d(-h) for the weights (m,) (dead thrusters 0); inf for invalid planes.
+
+        A view of one side-major (2P,) product (:attr:`dense`), d(+h) of every plane then d(-h)."""
+        d = (self.dense @ weights).reshape(2, -1).T
         if not valid.all():
             d[~valid] = np.inf
         return d

@@ -21,9 +21,11 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 
 from allocators import exact, kernel
+from allocators.kernel import UNSAFE_CODE
 from allocators.rank import alive as live_thrusters
+from allocators.results import Outcome
 
-__all__ = ["COMPILED", "ExactSolver", "TableMap", "weighted_map"]
+__all__ = ["COMPILED", "UNSAFE_CODE", "ExactSolver", "TableMap", "codes", "weighted_map"]
 
 #: Whether the compiled kernel is used (numba installed); tests switch it off to compare the paths.
 COMPILED = importlib.util.find_spec("numba") is not None
@@ -70,14 +72,16 @@ def _compiled(structure: kernel.Structure) -> kernel_numba.Compiled:
 
 
 class TableMap:
-    """The exact map of (B, w, bounds) over the cached tables: :meth:`solve` and :meth:`solve_many`.
+    """The exact map of (B, w, bounds) over the cached tables: :meth:`solve`, :meth:`solve_many` and
+    :meth:`solve_codes`.
 
     Immutable after construction and thread-safe (no shared scratch).
     """
 
     explicit = True
     #: ``into(demand, out)``: the compiled kernel with this plan's arrays bound (no Python frame between):
-    #: the thrust into ``out`` (m,), t* returned (NaN for a non-finite demand); None without numba.
+    #: the thrust into ``out`` (m,), t* returned (NaN for a non-finite demand,
+    #: :data:`allocators.kernel_numba.UNSAFE` where the thrust failed its check); None without numba.
     into: Callable[[np.ndarray, np.ndarray], float] | None = None
 
     def __init__(self, structure: kernel.Structure, weights: np.ndarray, valid: np.ndarray) -> None:
@@ -86,21 +90,21 @@ class TableMap:
         self.valid = valid
         self.offsets = structure.offsets(weights, valid)
         self.lower, self.upper = structure.lower, structure.upper
+        self.thrusters = structure.tables.thrusters
         self._plan: np.ndarray | None = None
         self._kernel: kernel_numba.Compiled | None = None
+        self._composed = None
+        self._lazy: kernel.LazyMap | None = None
         self.compiled = COMPILED
         if COMPILED:
             self._kernel = _compiled(structure)
             with np.errstate(divide="ignore"):
-                self._plan = _numba().plan_array(self.lower, self.upper, valid, self.offsets)
-            self.into = self._kernel.bound(self._plan, weights)
-        self._composed = None
-        self._lazy: kernel.LazyMap | None = None
-        if not COMPILED:  # numpy: per-facet maps, all at once where few and flat, else as demands reach them
+                self._plan = _numba().plan_array(self.lower, self.upper, valid, self.offsets, weights)
+            self.into = self._kernel.bound(self._plan)
+        else:  # numpy: per-facet maps, all at once where few and flat, else as demands reach them
             self._composed = kernel.composed(structure.tables, self.offsets, weights, self.lower, self.upper)
             if self._composed is None:
                 self._lazy = kernel.LazyMap(structure.tables, self.offsets, weights, self.lower, self.upper)
-        self.thrusters = structure.tables.thrusters
 
     def solve(self, demand: np.ndarray) -> tuple[np.ndarray, float]:
         """(thrust (m,), t*) for one demand (k,): the lexicographic optimum, Durham-scaled beyond t* = 1."""
@@ -124,6 +128,24 @@ class TableMap:
             s.tables, s.support, s.gather, self.valid, self.weights, self.lower, self.upper, x, self.offsets
         )
 
+    def solve_codes(self, demands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(thrust (N, m), codes (N,) int8) for finite rows (N, k): each row's :class:`Outcome` code, or
+        :data:`UNSAFE_CODE` where its thrust is not finite and within the bounds (see :func:`codes`)."""
+        if self._kernel is not None and self._plan is not None:
+            thrust, found, _ = self._kernel.batch(self._plan, self.weights, demands)
+            return thrust, found
+        thrust, optimum = self.solve_many(demands)
+        return thrust, codes(thrust, optimum, self.lower, self.upper)
+
+
+def codes(thrust: np.ndarray, optimum: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Per row: ``DIRECTION_PRESERVED`` for t* > 1, else ``OPTIMAL``, and :data:`UNSAFE_CODE` where the
+    thrust is not finite and within [lower, upper] (what the compiled kernel writes in the same pass)."""
+    found = np.where(optimum > 1.0, np.int8(Outcome.DIRECTION_PRESERVED), np.int8(Outcome.OPTIMAL))
+    safe = np.logical_and.reduce((thrust >= lower) & (thrust <= upper), axis=1) & (optimum >= 0.0)
+    found[~safe] = UNSAFE_CODE
+    return found
+
 
 def weighted_map(
     effectiveness: np.ndarray,
@@ -131,17 +153,20 @@ def weighted_map(
     lower: np.ndarray,
     upper: np.ndarray,
     alive: np.ndarray | None = None,
+    structure: kernel.Structure | None = None,
 ) -> TableMap | exact.ExactMap:
     """The exact map of B (k x m) with weights w (m,) in [0, 1] and static bounds: a :class:`TableMap`
     where the tables apply, else :class:`allocators.exact.ExactMap` (a lost DOF, or a layout beyond
-    :data:`allocators.kernel.MAX_PLANES`). ``alive``: the live mask if the caller has it."""
-    structure = kernel.structure(effectiveness, lower, upper)
+    :data:`allocators.kernel.MAX_PLANES`). ``alive``: the live mask, ``structure``: the layout's
+    :func:`allocators.kernel.structure` for these bounds, if the caller has them."""
+    if structure is None:
+        structure = kernel.structure(effectiveness, lower, upper)
     if alive is None:
         alive = live_thrusters(effectiveness, weights)
     valid = None if structure is None or not alive.any() else structure.valid(alive)
     if structure is None or valid is None:
         return exact.ExactMap.build(effectiveness, weights, lower, upper)
-    return TableMap(structure, np.where(alive, weights, 0.0), valid)
+    return TableMap(structure, weights if alive.all() else np.where(alive, weights, 0.0), valid)
 
 
 def table_rows(
@@ -170,8 +195,8 @@ def _patterns(alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def rows_with_own_weights(
     effectiveness: np.ndarray, weights: np.ndarray, lower: np.ndarray, upper: np.ndarray, demands: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(thrust (N, m), t* (N,)) for rows with weights (N, m) of their own, every row one that
-    :func:`table_rows` accepts.
+    """(thrust (N, m), codes (N,) int8) for finite rows with weights (N, m) of their own, every row one
+    that :func:`table_rows` accepts; codes as :meth:`TableMap.solve_codes`.
 
     Rows are grouped by their pattern of dead thrusters (one facet mask each); within a group every row's
     offsets are computed for the levels it visits.
@@ -183,19 +208,21 @@ def rows_with_own_weights(
     patterns, which = _patterns(alive)
     live = np.where(alive, weights, 0.0)
     rows, m = demands.shape[0], effectiveness.shape[1]
-    thrust, optimum = np.empty((rows, m)), np.empty(rows)
+    thrust, found = np.empty((rows, m)), np.empty(rows, dtype=np.int8)
     for index, pattern in enumerate(patterns):
         mask = structure.valid(pattern)
         if mask is None:
             raise ValueError("a row's live thrusters lose a DOF: plan per weight vector")
-        part = np.flatnonzero(which == index)
+        part = slice(None) if len(patterns) == 1 else np.flatnonzero(which == index)
         if COMPILED:
             plan = _numba().plan_array(structure.lower, structure.upper, mask, None)
-            values = _compiled(structure).many(plan, live[part], demands[part], use_offsets=False)
+            thrust[part], found[part], _ = _compiled(structure).batch(
+                plan, live[part], demands[part], use_offsets=False
+            )
         else:
             s = structure
-            values = kernel.evaluate_many(
+            values, optimum = kernel.evaluate_many(
                 s.tables, s.support, s.gather, mask, live[part], s.lower, s.upper, demands[part]
             )
-        thrust[part], optimum[part] = values
-    return thrust, optimum
+            thrust[part], found[part] = values, codes(values, optimum, s.lower, s.upper)
+    return thrust, found

@@ -8,13 +8,15 @@ kernel's, loop by loop, so the two agree to rounding (tests/test_kernel.py compa
 from __future__ import annotations
 
 import importlib.util
+import threading
 from collections.abc import Callable
 from functools import partial
 from typing import Any
 
 import numpy as np
 
-from allocators.kernel import FlatTables
+from allocators.kernel import UNSAFE_CODE, FlatTables
+from allocators.results import Outcome
 
 __all__ = ["AVAILABLE", "Compiled", "pack", "plan_array"]
 
@@ -25,12 +27,23 @@ if AVAILABLE:
 
     _jit: Any = numba.njit(cache=True, nogil=True, error_model="numpy")
     _inline: Any = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+    _parallel: Any = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 else:  # pragma: no cover - exercised where numba is absent
 
     def _jit(function: Any) -> Any:
         return function
 
-    _inline = _jit
+    _inline = _parallel = _jit
+
+#: What the kernel returns for t* when the thrust it wrote failed its check (not finite, or outside
+#: [lower, upper]): the caller hands that demand to the safety net.
+UNSAFE = -1.0
+#: Row codes written by the batch kernels: the :class:`allocators.results.Outcome` values of ``linf``'s
+#: two answers (beside :data:`allocators.kernel.UNSAFE_CODE` for a row whose thrust failed the check).
+OPTIMAL, DIRECTION_PRESERVED = int(Outcome.OPTIMAL), int(Outcome.DIRECTION_PRESERVED)
+#: Rows per block of the parallel batch kernel (and the fewest rows worth starting threads for).
+PARALLEL_BLOCK = 8192
+_PARALLEL_LOCK = threading.Lock()
 
 
 # Packed layout (one int64 and one float64 array, so that a call unboxes few arguments: numba's dispatch
@@ -106,10 +119,20 @@ def pack(tables: FlatTables, support: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 
 def plan_array(
-    lower: np.ndarray, upper: np.ndarray, valid: np.ndarray, offsets: np.ndarray | None
+    lower: np.ndarray,
+    upper: np.ndarray,
+    valid: np.ndarray,
+    offsets: np.ndarray | None,
+    weights: np.ndarray | None = None,
 ) -> np.ndarray:
-    """[lower (m), upper (m), valid (P), 1 / offsets (2P) or nothing]: what one plan adds to the tables."""
-    parts = [lower, upper, valid.astype(float)] + ([] if offsets is None else [1.0 / offsets.ravel()])
+    """[lower (m), upper (m), valid (P), 1 / d(+h) (P), 1 / d(-h) (P), weights (m)]: what one plan adds to
+    the tables, the offsets only with ``offsets`` (P, 2) (1 / inf = 0 for a plane that is no facet) and
+    the weights (read by :func:`_into` from the end) only with ``weights``."""
+    parts = [lower, upper, valid.astype(float)]
+    if offsets is not None:
+        parts.append(1.0 / offsets.T.ravel())
+    if weights is not None:
+        parts.append(weights)
     return np.concatenate(parts)
 
 
@@ -138,7 +161,7 @@ def _score(
     for i in range(r):
         s += floats[ints[_NORMAL] + k * p + i] * x[i]
     if use_offsets:
-        plus, minus = s * plan[2 * m + planes + 2 * p], -s * plan[2 * m + planes + 2 * p + 1]
+        plus, minus = s * plan[2 * m + planes + p], -s * plan[2 * m + 2 * planes + p]
         value, side = (plus, 1.0) if plus >= minus else (minus, -1.0)
         return (value, side) if value > best else (-np.inf, side)
     if plan[2 * m + p] == 0.0:
@@ -260,7 +283,9 @@ def _one(
     residual: np.ndarray,
     scores: np.ndarray,
 ) -> float:  # pragma: no cover - compiled
-    """Fill ``out[row]`` with the thrust of ``demands[row]`` and return t* (see kernel.evaluate).
+    """Fill ``out[row]`` with the thrust of ``demands[row]`` and return t* (see kernel.evaluate), or
+    :data:`UNSAFE` where that thrust is not finite and within [lower, upper] (the safety net's check, made
+    here so that a checked call costs no second pass), or NaN for a non-finite demand.
 
     ``weights`` is (1, m) for weights shared by all rows, else (N, m); the plan's offsets are inverted
     (1 / d, 0 for a plane that is no facet) so that a score is one product.
@@ -297,21 +322,29 @@ def _one(
                 chosen, sign, best = walked, side, value
                 p1 = p0  # no scan
         count = p1 - p0
-        if use_offsets and 0 < count <= scores.shape[0]:  # all scores in one pass over transposed normals
-            normals = ints[base + 5]
+        if use_offsets and 0 < count <= scores.shape[0]:  # all planes in vectorisable passes over views
+            first = ints[base + 5]
+            normals = floats[first : first + r * count].reshape(r, count)  # transposed: r x planes
+            inv_plus = plan[o_offsets + p0 : o_offsets + p1]
+            inv_minus = plan[o_offsets + planes + p0 : o_offsets + planes + p1]
             for q in range(count):
                 scores[q] = 0.0
             for i in range(r):
                 xi = x[i]
-                entry = normals + i * count
                 for q in range(count):
-                    scores[q] += floats[entry + q] * xi
+                    scores[q] += normals[i, q] * xi
+            for q in range(count):  # the side of h with the sign of h.x wins (1 / d >= 0)
+                value = scores[q]
+                scores[q] = value * inv_plus[q] if value >= 0.0 else -value * inv_minus[q]
+            found = 0
             for q in range(count):
-                at = o_offsets + 2 * (p0 + q)
-                if scores[q] * plan[at] > best:
-                    best, chosen, sign = scores[q] * plan[at], p0 + q, 1.0
-                if -scores[q] * plan[at + 1] > best:
-                    best, chosen, sign = -scores[q] * plan[at + 1], p0 + q, -1.0
+                if scores[q] > best:
+                    best, found = scores[q], q
+            chosen = p0 + found
+            value = 0.0
+            for i in range(r):  # h.x of the chosen plane again, summed in the same order
+                value += normals[i, found] * x[i]
+            sign = 1.0 if value >= 0.0 else -1.0
             p1 = p0
         for p in range(p0, p1):
             value, side = _score(ints, floats, plan, weights, w_row, use_offsets, x, p, r, c0, n, best)
@@ -354,9 +387,12 @@ def _one(
             x[q] = value
         level = link
     factor = peak if peak * top <= 1.0 else 1.0 / top
+    safe = 0.0 <= top < np.inf
     for i in range(m):
-        out[row, i] = min(max(out[row, i] * factor, plan[i]), plan[m + i])
-    return peak * top
+        value = min(max(out[row, i] * factor, plan[i]), plan[m + i])
+        out[row, i] = value
+        safe &= plan[i] <= value <= plan[m + i]  # NaN fails: the safety net's check, in the kernel
+    return peak * top if safe else UNSAFE
 
 
 @_jit
@@ -377,13 +413,80 @@ def _many(
         optimum[row] = _one(ints, floats, plan, weights, use_offsets, demands, out, row, x, residual, scores)
 
 
+@_inline
+def _rows(
+    ints: np.ndarray,
+    floats: np.ndarray,
+    plan: np.ndarray,
+    weights: np.ndarray,
+    use_offsets: bool,
+    demands: np.ndarray,
+    out: np.ndarray,
+    codes: np.ndarray,
+    first: int,
+    end: int,
+) -> int:  # pragma: no cover - compiled
+    """Rows first..end-1: thrust into ``out``, each row's code into ``codes`` (:data:`OPTIMAL`,
+    :data:`DIRECTION_PRESERVED` for t* > 1, :data:`UNSAFE_CODE` where the thrust failed the check);
+    returns how many failed."""
+    x, residual, scores = np.empty(demands.shape[1]), np.empty(demands.shape[1]), np.empty(ints[_BUFFER])
+    failed = 0
+    for row in range(first, end):
+        t = _one(ints, floats, plan, weights, use_offsets, demands, out, row, x, residual, scores)
+        if t >= 0.0:
+            codes[row] = DIRECTION_PRESERVED if t > 1.0 else OPTIMAL
+        else:  # UNSAFE, or NaN for a non-finite demand (callers pass checked demands)
+            codes[row] = UNSAFE_CODE
+            failed += 1
+    return failed
+
+
+@_jit
+def _batch(
+    ints: np.ndarray,
+    floats: np.ndarray,
+    plan: np.ndarray,
+    weights: np.ndarray,
+    use_offsets: bool,
+    demands: np.ndarray,
+    out: np.ndarray,
+    codes: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """:func:`_rows` over every row, on this thread."""
+    return _rows(ints, floats, plan, weights, use_offsets, demands, out, codes, 0, demands.shape[0])
+
+
+@_parallel
+def _batch_parallel(
+    ints: np.ndarray,
+    floats: np.ndarray,
+    plan: np.ndarray,
+    weights: np.ndarray,
+    use_offsets: bool,
+    demands: np.ndarray,
+    out: np.ndarray,
+    codes: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """:func:`_batch` with blocks of :data:`PARALLEL_BLOCK` rows spread over numba's threads. Rows are
+    independent and each is computed by the same code, so the answer does not depend on the threads."""
+    rows = demands.shape[0]
+    blocks = (rows + PARALLEL_BLOCK - 1) // PARALLEL_BLOCK
+    failed = np.zeros(blocks, dtype=np.int64)
+    for block in numba.prange(blocks):
+        first = block * PARALLEL_BLOCK
+        end = min(first + PARALLEL_BLOCK, rows)
+        failed[block] = _rows(ints, floats, plan, weights, use_offsets, demands, out, codes, first, end)
+    return int(failed.sum())
+
+
 @_jit
 def _into(
     ints: np.ndarray, floats: np.ndarray, plan: np.ndarray, demand: np.ndarray, out: np.ndarray
 ) -> float:  # pragma: no cover - compiled
     """One demand (k,) with the plan's offsets and, last, its weights: the thrust into ``out`` (m,), t*
-    returned; t* is NaN for a demand with NaN or infinity (the thrust is then zero). Writing into the
-    caller's array spares boxing a new one (measured: about a third of a call)."""
+    returned; t* is NaN for a demand with NaN or infinity (the thrust is then zero) and :data:`UNSAFE`
+    where the thrust failed its check. Writing into the caller's array spares boxing a new one (measured:
+    about a third of a call)."""
     k, m = ints[_K], ints[_M]
     weights = plan[plan.shape[0] - m :].reshape(1, m)
     x, residual, scores = np.empty(k), np.empty(k), np.empty(ints[_BUFFER])
@@ -398,15 +501,11 @@ class Compiled:
         self.ints, self.floats = pack(tables, support)
         self.thrusters = tables.thrusters
 
-    def one(self, plan: np.ndarray, weights: np.ndarray, demand: np.ndarray) -> tuple[np.ndarray, float]:
-        """(thrust, t*) for one demand; ``plan`` from :func:`plan_array` with offsets (kernel.evaluate)."""
-        out = np.empty(self.thrusters)
-        return out, _into(self.ints, self.floats, np.concatenate([plan, weights]), demand, out)
-
-    def bound(self, plan: np.ndarray, weights: np.ndarray) -> Callable[[np.ndarray, np.ndarray], float]:
-        """The kernel with the plan's arrays bound: ``bound(plan, w)(demand, out)`` writes the thrust into
-        ``out`` (m,) and returns t* (NaN for a demand with NaN or infinity)."""
-        return partial(_into, self.ints, self.floats, np.concatenate([plan, weights]))
+    def bound(self, plan: np.ndarray) -> Callable[[np.ndarray, np.ndarray], float]:
+        """The kernel with the plan's arrays bound (``plan`` with offsets and weights): ``bound(plan)(demand,
+        out)`` writes the thrust into ``out`` (m,) and returns t*, NaN for a demand with NaN or infinity,
+        :data:`UNSAFE` where the thrust failed its check."""
+        return partial(_into, self.ints, self.floats, plan)
 
     def many(
         self, plan: np.ndarray, weights: np.ndarray, demands: np.ndarray, use_offsets: bool = True
@@ -420,3 +519,26 @@ class Compiled:
         x = np.ascontiguousarray(demands, dtype=float)
         _many(self.ints, self.floats, plan, w, use_offsets, x, out, optimum)
         return out, optimum
+
+    def batch(
+        self, plan: np.ndarray, weights: np.ndarray, demands: np.ndarray, use_offsets: bool = True
+    ) -> tuple[np.ndarray, np.ndarray, int]:
+        """(thrust (N, m), codes (N,) int8, failed): as :meth:`many`, with each row's outcome code
+        (:data:`OPTIMAL`, :data:`DIRECTION_PRESERVED`, :data:`UNSAFE_CODE` where the thrust failed its
+        check) and how many failed. ``demands`` must be finite (checked by the caller). Large batches are
+        spread over numba's threads when the parallel kernel is free (one call at a time uses it: numba's
+        default threading layer is not re-entrant); the rows come out the same either way."""
+        rows = demands.shape[0]
+        out = np.empty((rows, self.thrusters))
+        codes = np.empty(rows, dtype=np.int8)
+        w = np.ascontiguousarray(weights, dtype=float).reshape(-1, self.thrusters)
+        x = np.ascontiguousarray(demands, dtype=float)
+        arguments = (self.ints, self.floats, plan, w, use_offsets, x, out, codes)
+        if rows >= 2 * PARALLEL_BLOCK and numba.get_num_threads() > 1 and _PARALLEL_LOCK.acquire(False):
+            try:
+                failed = _batch_parallel(*arguments)
+            finally:
+                _PARALLEL_LOCK.release()
+        else:
+            failed = _batch(*arguments)
+        return out, codes, int(failed)

@@ -17,15 +17,19 @@ LP, HiGHS where the box cannot meet tau).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import cached_property
+from time import perf_counter
 
 import numpy as np
 
-from allocators import kernel_map
+from allocators import guard, kernel, kernel_map
 from allocators.base import Allocator, BatchSolution, Box, Plan, Solution, merge_batches
 from allocators.errors import NonFiniteError, ShapeError
+from allocators.kernel_map import weighted_map
 from allocators.rank import Decomposition
-from allocators.results import AllocationBatch, Outcome
+from allocators.results import Allocation, AllocationBatch, Outcome, Rescue
+from allocators.validation import check_demand, check_weights
 
 
 class LinfPlan(Plan):
@@ -36,12 +40,17 @@ class LinfPlan(Plan):
 
     def __init__(self, allocator: Linf, weights: np.ndarray) -> None:
         super().__init__(allocator, weights)
-        self.map = self.exact_map
+        self.map = weighted_map(
+            self.effectiveness, self.weights, self.lower, self.upper, self.alive, allocator.structure
+        )
+        vars(self)["exact_map"] = self.map  # the net's exact map is this one (Plan.exact_map, cached)
         self.live = bool(self.alive.any())
-        self._into = self.map.into if isinstance(self.map, kernel_map.TableMap) and self.live else None
+        tabled = isinstance(self.map, kernel_map.TableMap) and self.live
+        self._tables = self.map if tabled else None
+        self._into = self.map.into if tabled else None
 
     def thrust(self, demand: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """As :meth:`Plan.thrust`; with the compiled kernel its finiteness check runs inside the kernel."""
+        """As :meth:`Plan.thrust`; with the compiled kernel its checks run inside the kernel."""
         into = self._into
         if into is None:
             return super().thrust(demand, out)
@@ -52,12 +61,49 @@ class LinfPlan(Plan):
         target = out if direct and out is not None and out.flags.c_contiguous else None
         thrust = np.empty(self.thrusters) if target is None else target
         optimum = into(tau, thrust)
-        if optimum != optimum:  # NaN: the kernel found NaN or infinity in the demand
-            raise NonFiniteError(f"demand contains NaN or infinity: {tau}")
+        if not optimum >= 0.0:  # NaN: NaN or infinity in the demand; UNSAFE: the kernel's check failed
+            if optimum != optimum:
+                raise NonFiniteError(f"demand contains NaN or infinity: {tau}")
+            return super().thrust(demand, out)  # through the net
         if out is not None and target is None:
             out[:] = thrust
             return out
         return thrust
+
+    def checked(self, demand: object, weights: np.ndarray) -> Allocation:
+        """``allocate(demand, weights)`` with static bounds in one compiled call: the kernel computes the
+        thrust and checks it (finite, within the bounds); a thrust that fails goes to the safety net
+        (:func:`guard.checked`), which records why. Only for plans with a compiled table map."""
+        try:
+            tau = np.array(demand, dtype=float)  # a copy: results must not share memory with the input
+        except (TypeError, ValueError):
+            tau = check_demand(demand, self.dofs)  # raises, naming the input
+        if tau.shape != (self.dofs,):
+            check_demand(demand, self.dofs)  # raises, naming the input
+        thrust = np.empty(self.thrusters)
+        into = self._into
+        assert into is not None
+        start = perf_counter()
+        optimum = into(tau, thrust)
+        elapsed = perf_counter() - start
+        if optimum >= 0.0:
+            return Allocation.assemble(
+                self._common,
+                thrust=thrust,
+                demand=tau,
+                weights=weights,
+                outcome=_DIRECTION_PRESERVED if optimum > 1.0 else _OPTIMAL,
+                fallback=None,
+                stage=None,
+                rescue=Rescue.NONE,
+                iterations=0,
+                solve_time=elapsed,
+                bounds=self.bounds,
+            )
+        tau = check_demand(tau, self.dofs)  # NaN: the demand held NaN or infinity, named here
+        start = perf_counter()
+        solution = guard.checked(self, guard.tame(tau), None, Solution(thrust, Outcome.OPTIMAL))
+        return self._result(solution, tau, weights, None, elapsed + perf_counter() - start)
 
     def _thrust(self, demand: np.ndarray) -> np.ndarray:
         if not self.live:
@@ -84,6 +130,24 @@ class LinfPlan(Plan):
         thrust, optimum = self.map.solve_many(demands)
         return BatchSolution.uniform(thrust, _codes(optimum))
 
+    def _batch(
+        self,
+        taus: np.ndarray,
+        weights: np.ndarray,
+        solve: Callable[[np.ndarray, np.ndarray], BatchSolution] | None = None,
+    ) -> AllocationBatch:
+        """One weight vector over the tables: one pass computes and checks every row
+        (:meth:`Plan._coded_batch`); otherwise :meth:`Plan._batch`."""
+        tables = self._tables
+        if solve is not None or tables is None:
+            return super()._batch(taus, weights, solve)
+        return self._coded_batch(
+            taus, weights, tables.solve_codes, otherwise=lambda: super(LinfPlan, self)._batch(taus, weights)
+        )
+
+
+_OPTIMAL, _DIRECTION_PRESERVED = Outcome.OPTIMAL, Outcome.DIRECTION_PRESERVED
+
 
 def _codes(optimum: np.ndarray) -> np.ndarray:
     return np.where(optimum > 1.0, np.int8(Outcome.DIRECTION_PRESERVED), np.int8(Outcome.OPTIMAL))
@@ -108,25 +172,52 @@ class Linf(Allocator):
     name = "linf"
     plan_type = LinfPlan
 
+    @cached_property
+    def structure(self) -> kernel.Structure | None:
+        """The layout's :func:`allocators.kernel.structure` for the static bounds (None: no tables)."""
+        return kernel.structure(self.effectiveness, self.lower, self.upper)
+
+    def allocate(
+        self,
+        demand: np.ndarray,
+        weights: np.ndarray | None = None,
+        *,
+        lower: np.ndarray | None = None,
+        upper: np.ndarray | None = None,
+    ) -> Allocation:
+        """As :meth:`Allocator.allocate`; with static bounds and a compiled table map, one checked kernel
+        call (:meth:`LinfPlan.checked`)."""
+        if lower is None and upper is None:
+            w = self._healthy if weights is None else check_weights(weights, self.thrusters)
+            plan = self._plans(w)
+            if plan._into is not None:  # type: ignore[attr-defined]
+                return plan.checked(demand, w)  # type: ignore[attr-defined, no-any-return]
+        return super().allocate(demand, weights, lower=lower, upper=upper)
+
     def _rows_with_own_weights(self, taus: np.ndarray, w: np.ndarray) -> AllocationBatch:
         """Rows with their own weights: the tables answer every row whose live thrusters keep all DOFs
-        (each row's offsets computed as it descends); the rest go to plans per distinct weight vector."""
+        (each row's offsets computed as it descends, each row checked in the same pass); the rest go to
+        plans per distinct weight vector."""
         tabled = kernel_map.table_rows(self.effectiveness, w, self.lower, self.upper)
         if not tabled.any():
             return super()._rows_with_own_weights(taus, w)
         lower, upper = self.lower, self.upper
-
-        def solve(block: np.ndarray, weights: np.ndarray) -> BatchSolution:
-            b = self.effectiveness
-            thrust, optimum = kernel_map.rows_with_own_weights(b, weights, lower, upper, block)
-            return BatchSolution.uniform(thrust, _codes(optimum))
-
         healthy = self._plans(np.ones(self.thrusters))  # full rank; only its bookkeeping is used
+
+        def batch(rows: np.ndarray) -> AllocationBatch:
+            own = w[rows]
+
+            def solve(block: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                return kernel_map.rows_with_own_weights(self.effectiveness, own, lower, upper, block)
+
+            generic = super(Linf, self)._rows_with_own_weights
+            return healthy._coded_batch(
+                taus[rows], own, solve, healthy._plans_of(own), otherwise=lambda: generic(taus[rows], own)
+            )
+
         if tabled.all():  # no rows to merge back
-            return healthy._batch(taus, w, solve)
-        parts = [healthy._batch(taus[tabled], w[tabled], solve)]
-        order = [np.flatnonzero(tabled)]
-        if not tabled.all():
-            parts.append(super()._rows_with_own_weights(taus[~tabled], w[~tabled]))
-            order.append(np.flatnonzero(~tabled))
-        return merge_batches(parts, np.concatenate(order), self.method)
+            return batch(slice(None))
+        parts = [batch(tabled), super()._rows_with_own_weights(taus[~tabled], w[~tabled])]
+        return merge_batches(
+            parts, np.concatenate([np.flatnonzero(tabled), np.flatnonzero(~tabled)]), self.method
+        )

@@ -33,13 +33,18 @@ def effective_rank(matrix: np.ndarray) -> np.ndarray:
     return rank_of_singular_values(np.linalg.svd(np.asarray(matrix, dtype=float), compute_uv=False))
 
 
-def alive(effectiveness: np.ndarray, weights: np.ndarray) -> np.ndarray:
+def alive(
+    effectiveness: np.ndarray, weights: np.ndarray, column_norms: np.ndarray | None = None
+) -> np.ndarray:
     """Which thrusters still act: w_i > 0 and ||w_i b_i|| > DEAD_TOL * max_j ||w_j b_j||.
 
-    ``weights`` is (m,) or stacked (..., m); the mask has the same shape.
+    ``weights`` is (m,) or stacked (..., m); the mask has the same shape. ``column_norms``: the ||b_i||,
+    if the caller keeps them (a plan per weight vector need not recompute them).
     """
     w = np.asarray(weights, dtype=float)
-    norms = np.linalg.norm(np.asarray(effectiveness, dtype=float), axis=0) * w
+    if column_norms is None:
+        column_norms = np.linalg.norm(np.asarray(effectiveness, dtype=float), axis=0)
+    norms = column_norms * w
     largest = np.max(norms, axis=-1, keepdims=True)
     return (w > 0.0) & (norms > DEAD_TOL * largest)
 

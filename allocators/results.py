@@ -230,15 +230,18 @@ class Allocation:
     rescue: Rescue = Rescue.NONE
 
     @classmethod
-    def assemble(cls, **values: object) -> Allocation:
-        """An Allocation from all of its fields by name, without the frozen ``__init__``'s per-field setattr.
+    def assemble(cls, common: dict[str, object], **values: object) -> Allocation:
+        """An Allocation from all of its fields by name, ``common`` (those a plan's results share) and
+        ``values``, without the frozen ``__init__``'s per-field setattr.
 
         ``allocate`` builds one per call; this takes a third of the dataclass's ``__init__`` there. It is
-        the caller's contract to pass every field (the one caller, ``Plan._allocation``, does; a test
-        compares the result with ``cls(**values)``).
+        the caller's contract to pass every field (the callers, ``Plan._result`` and ``linf``'s checked
+        call, do; a test compares the result with ``cls(**values)``).
         """
         allocation = object.__new__(cls)
-        allocation.__dict__.update(values)
+        fields = allocation.__dict__
+        fields.update(common)
+        fields.update(values)
         return allocation
 
     @cached_property

@@ -319,7 +319,7 @@ def test_the_fast_allocation_constructor_equals_the_dataclass_one():
 
     fast = allocators.create("linf").allocate([0.41, 0.35, 0.27], [0.5, 1, 1, 1])
     values = {f.name: getattr(fast, f.name) for f in dataclasses.fields(Allocation)}
-    assert Allocation.assemble(**values) == Allocation(**values) == fast
+    assert Allocation.assemble({}, **values) == Allocation(**values) == fast
     assert set(vars(fast)) >= set(values)  # every field was given
     with pytest.raises(dataclasses.FrozenInstanceError):
         fast.thrust = np.zeros(4)
