@@ -136,6 +136,18 @@ class Plan(Shaped, _Immutable, metaclass=Frozen):
         The allocator's registry name.
     """
 
+    weights: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    bounds: Box
+    limits: tuple[list[float], list[float]]
+    tolerance: float
+    method: str
+    alive: np.ndarray
+    rank_deficient: bool
+    _allocator: Allocator
+    _common: dict[str, object]
+
     #: Whether :meth:`_solve` and :meth:`_solve_many` return thrust within the static bounds by
     #: construction (the explicit map clips where rounding could leave them); the safety net's bounds
     #: check is then skipped for static bounds. Per-call boxes are always checked.

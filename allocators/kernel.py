@@ -278,6 +278,8 @@ class Structure:
         np.add.at(dense, index, np.transpose(support, (1, 0, 2)))
         self.dense = _frozen(dense[:, :, : t.thrusters].reshape(2 * p, t.thrusters))
         self.plane_level = _frozen(plane_level)
+        #: The facet mask of a healthy pattern (every plane a facet), one shared array.
+        self.every = _frozen(np.ones(p, dtype=bool))
         self._valid: OrderedDict[bytes, np.ndarray | None] = OrderedDict()
         self._lock = threading.Lock()
 
@@ -286,7 +288,7 @@ class Structure:
 
         A view of one side-major (2P,) product (:attr:`dense`), d(+h) of every plane then d(-h)."""
         d = (self.dense @ weights).reshape(2, -1).T
-        if not valid.all():
+        if valid is not self.every and not valid.all():
             d[~valid] = np.inf
         return d
 
@@ -315,7 +317,7 @@ class Structure:
         if top.shape[0] == 0 or int(rank_of_singular_values(np.linalg.svd(top, compute_uv=False))) < t.dofs:
             return None
         if alive.all():
-            return _frozen(np.ones(t.planes, dtype=bool))
+            return self.every
         live_local = np.r_[alive, False][self.gather] & t.in_plane  # (P, m)
         valid = np.ones(t.planes, dtype=bool)
         dims = t.level_dim[self.plane_level]

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import importlib.util
 from collections.abc import Callable
+from functools import cached_property
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
@@ -71,6 +72,22 @@ def _compiled(structure: kernel.Structure) -> kernel_numba.Compiled:
     return entry[1]
 
 
+_PREFIXES: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _plan_prefix(structure: kernel.Structure, valid: np.ndarray) -> np.ndarray:
+    """kernel_numba.plan_array's first part, [lower, upper, valid], kept per facet mask (the masks are
+    cached by the structure, so a plan for new weights of a known pattern reuses it)."""
+    entry = _PREFIXES.get(id(valid))
+    if entry is None or entry[0] is not valid:
+        prefix = _numba().plan_array(structure.lower, structure.upper, valid)
+        prefix.setflags(write=False)
+        if len(_PREFIXES) > 1024:
+            _PREFIXES.clear()
+        entry = _PREFIXES[id(valid)] = (valid, prefix)
+    return entry[1]
+
+
 class TableMap:
     """The exact map of (B, w, bounds) over the cached tables: :meth:`solve`, :meth:`solve_many` and
     :meth:`solve_codes`.
@@ -98,8 +115,7 @@ class TableMap:
         self.compiled = COMPILED
         if COMPILED:
             self._kernel = _compiled(structure)
-            with np.errstate(divide="ignore"):
-                self._plan = _numba().plan_array(self.lower, self.upper, valid, self.offsets, weights)
+            self._plan = _numba().extended(_plan_prefix(structure, valid), self.offsets, weights)
             self.into = self._kernel.bound(self._plan)
         else:  # numpy: per-facet maps, all at once where few and flat, else as demands reach them
             self._composed = kernel.composed(structure.tables, self.offsets, weights, self.lower, self.upper)
@@ -132,10 +148,22 @@ class TableMap:
         """(thrust (N, m), codes (N,) int8) for finite rows (N, k): each row's :class:`Outcome` code, or
         :data:`UNSAFE_CODE` where its thrust is not finite and within the bounds (see :func:`codes`)."""
         if self._kernel is not None and self._plan is not None:
-            thrust, found, _ = self._kernel.batch(self._plan, self.weights, demands)
+            flat = self._flat_maps
+            if flat is not None:
+                thrust, found, _ = _numba().composed_batch(*flat, self.lower, self.upper, demands)
+            else:
+                thrust, found, _ = self._kernel.batch(self._plan, self.weights, demands)
             return thrust, found
         thrust, optimum = self.solve_many(demands)
         return thrust, codes(thrust, optimum, self.lower, self.upper)
+
+    @cached_property
+    def _flat_maps(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(g transposed (k, F), M (F, m, k)): level 0's composed per-facet maps (:func:`kernel.composed`)
+        where no plane is degenerate and they are small, for the compiled batch (a scan and one product
+        per row); derived on the first batch, not per plan."""
+        flat = kernel.composed(self.structure.tables, self.offsets, self.weights, self.lower, self.upper)
+        return None if flat is None else (np.ascontiguousarray(flat[0].T), flat[1])
 
 
 def codes(thrust: np.ndarray, optimum: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -215,7 +243,7 @@ def rows_with_own_weights(
             raise ValueError("a row's live thrusters lose a DOF: plan per weight vector")
         part = slice(None) if len(patterns) == 1 else np.flatnonzero(which == index)
         if COMPILED:
-            plan = _numba().plan_array(structure.lower, structure.upper, mask, None)
+            plan = _numba().plan_array(structure.lower, structure.upper, mask)
             thrust[part], found[part], _ = _compiled(structure).batch(
                 plan, live[part], demands[part], use_offsets=False
             )

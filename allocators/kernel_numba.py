@@ -18,7 +18,7 @@ import numpy as np
 from allocators.kernel import UNSAFE_CODE, FlatTables
 from allocators.results import Outcome
 
-__all__ = ["AVAILABLE", "Compiled", "pack", "plan_array"]
+__all__ = ["AVAILABLE", "Compiled", "composed_batch", "extended", "pack", "plan_array"]
 
 AVAILABLE = importlib.util.find_spec("numba") is not None
 
@@ -122,18 +122,22 @@ def plan_array(
     lower: np.ndarray,
     upper: np.ndarray,
     valid: np.ndarray,
-    offsets: np.ndarray | None,
+    offsets: np.ndarray | None = None,
     weights: np.ndarray | None = None,
 ) -> np.ndarray:
     """[lower (m), upper (m), valid (P), 1 / d(+h) (P), 1 / d(-h) (P), weights (m)]: what one plan adds to
     the tables, the offsets only with ``offsets`` (P, 2) (1 / inf = 0 for a plane that is no facet) and
-    the weights (read by :func:`_into` from the end) only with ``weights``."""
-    parts = [lower, upper, valid.astype(float)]
-    if offsets is not None:
-        parts.append(1.0 / offsets.T.ravel())
-    if weights is not None:
-        parts.append(weights)
-    return np.concatenate(parts)
+    the weights (read by :func:`_into` from the end) only with ``weights``. :func:`extended` appends the
+    last two to a kept first part."""
+    prefix = np.concatenate([lower, upper, valid.astype(float)])
+    return prefix if offsets is None or weights is None else extended(prefix, offsets, weights)
+
+
+def extended(prefix: np.ndarray, offsets: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """:func:`plan_array` from its first part [lower, upper, valid], the offsets (P, 2) and the weights."""
+    with np.errstate(divide="ignore"):  # a zero offset (a level whose out-of-plane thrusters are dead)
+        inverse = 1.0 / offsets.T.ravel()
+    return np.concatenate([prefix, inverse, weights])
 
 
 @_inline
@@ -479,6 +483,125 @@ def _batch_parallel(
     return int(failed.sum())
 
 
+@_inline
+def _composed_rows(
+    scaled: np.ndarray,
+    maps: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    demands: np.ndarray,
+    out: np.ndarray,
+    codes: np.ndarray,
+    first: int,
+    end: int,
+) -> int:  # pragma: no cover - compiled
+    """:func:`_rows` over the composed per-facet maps of a flat level 0 (kernel.composed): ``scaled``
+    (k, F) the scaled normals g_f transposed, ``maps`` (F, m, k). The arithmetic of
+    kernel.evaluate_composed: t* = max_f g_f . x, T = M_f x, Durham-scaled and clipped, then checked."""
+    k, count = scaled.shape
+    m = maps.shape[1]
+    x, scores = np.empty(k), np.empty(count)
+    failed = 0
+    for row in range(first, end):
+        peak = 0.0
+        for i in range(k):
+            peak = max(peak, abs(demands[row, i]))
+        if peak == 0.0:
+            for j in range(m):
+                out[row, j] = 0.0
+            codes[row] = OPTIMAL
+            continue
+        for i in range(k):
+            x[i] = demands[row, i] / peak
+        for q in range(count):
+            scores[q] = 0.0
+        for i in range(k):
+            xi = x[i]
+            for q in range(count):
+                scores[q] += scaled[i, q] * xi
+        best, facet = -np.inf, 0
+        for q in range(count):
+            if scores[q] > best:
+                best, facet = scores[q], q
+        factor = peak if peak * best <= 1.0 else 1.0 / best
+        safe = 0.0 <= best < np.inf
+        for j in range(m):
+            value = 0.0
+            for i in range(k):
+                value += maps[facet, j, i] * x[i]
+            value = min(max(value * factor, lower[j]), upper[j])
+            out[row, j] = value
+            safe &= lower[j] <= value <= upper[j]
+        if safe:
+            codes[row] = DIRECTION_PRESERVED if peak * best > 1.0 else OPTIMAL
+        else:
+            codes[row] = UNSAFE_CODE
+            failed += 1
+    return failed
+
+
+@_jit
+def _composed_batch(
+    scaled: np.ndarray,
+    maps: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    demands: np.ndarray,
+    out: np.ndarray,
+    codes: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """:func:`_composed_rows` over every row, on this thread."""
+    return _composed_rows(scaled, maps, lower, upper, demands, out, codes, 0, demands.shape[0])
+
+
+@_parallel
+def _composed_batch_parallel(
+    scaled: np.ndarray,
+    maps: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    demands: np.ndarray,
+    out: np.ndarray,
+    codes: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """:func:`_composed_batch` in blocks over numba's threads (as :func:`_batch_parallel`)."""
+    rows = demands.shape[0]
+    blocks = (rows + PARALLEL_BLOCK - 1) // PARALLEL_BLOCK
+    failed = np.zeros(blocks, dtype=np.int64)
+    for block in numba.prange(blocks):
+        first = block * PARALLEL_BLOCK
+        end = min(first + PARALLEL_BLOCK, rows)
+        failed[block] = _composed_rows(scaled, maps, lower, upper, demands, out, codes, first, end)
+    return int(failed.sum())
+
+
+def _spread(serial: Any, parallel: Any, rows: int, *arguments: Any) -> int:
+    """``parallel(*arguments)`` for large batches when numba has threads and no other call holds the
+    parallel kernels (numba's default threading layer is not re-entrant), else ``serial(*arguments)``;
+    rows are independent and computed by the same code, so the answer is the same either way."""
+    if rows >= 2 * PARALLEL_BLOCK and numba.get_num_threads() > 1 and _PARALLEL_LOCK.acquire(False):
+        try:
+            return int(parallel(*arguments))
+        finally:
+            _PARALLEL_LOCK.release()
+    return int(serial(*arguments))
+
+
+def composed_batch(
+    scaled: np.ndarray, maps: np.ndarray, lower: np.ndarray, upper: np.ndarray, demands: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """(thrust (N, m), codes (N,) int8, failed) for finite rows (N, k) over composed maps (see
+    :func:`_composed_rows`; ``scaled`` (k, F) C-contiguous); codes as :meth:`Compiled.batch`."""
+    rows = demands.shape[0]
+    out = np.empty((rows, maps.shape[1]))
+    codes = np.empty(rows, dtype=np.int8)
+    x = np.ascontiguousarray(demands, dtype=float)
+    failed = _spread(
+        _composed_batch, _composed_batch_parallel, rows, scaled, maps, lower, upper, x, out, codes
+    )
+    return out, codes, failed
+
+
 @_jit
 def _into(
     ints: np.ndarray, floats: np.ndarray, plan: np.ndarray, demand: np.ndarray, out: np.ndarray
@@ -526,19 +649,11 @@ class Compiled:
         """(thrust (N, m), codes (N,) int8, failed): as :meth:`many`, with each row's outcome code
         (:data:`OPTIMAL`, :data:`DIRECTION_PRESERVED`, :data:`UNSAFE_CODE` where the thrust failed its
         check) and how many failed. ``demands`` must be finite (checked by the caller). Large batches are
-        spread over numba's threads when the parallel kernel is free (one call at a time uses it: numba's
-        default threading layer is not re-entrant); the rows come out the same either way."""
+        spread over numba's threads (:func:`_spread`)."""
         rows = demands.shape[0]
         out = np.empty((rows, self.thrusters))
         codes = np.empty(rows, dtype=np.int8)
         w = np.ascontiguousarray(weights, dtype=float).reshape(-1, self.thrusters)
         x = np.ascontiguousarray(demands, dtype=float)
         arguments = (self.ints, self.floats, plan, w, use_offsets, x, out, codes)
-        if rows >= 2 * PARALLEL_BLOCK and numba.get_num_threads() > 1 and _PARALLEL_LOCK.acquire(False):
-            try:
-                failed = _batch_parallel(*arguments)
-            finally:
-                _PARALLEL_LOCK.release()
-        else:
-            failed = _batch(*arguments)
-        return out, codes, int(failed)
+        return out, codes, _spread(_batch, _batch_parallel, rows, *arguments)

@@ -45,9 +45,9 @@ class LinfPlan(Plan):
         )
         vars(self)["exact_map"] = self.map  # the net's exact map is this one (Plan.exact_map, cached)
         self.live = bool(self.alive.any())
-        tabled = isinstance(self.map, kernel_map.TableMap) and self.live
-        self._tables = self.map if tabled else None
-        self._into = self.map.into if tabled else None
+        tables = self.map if isinstance(self.map, kernel_map.TableMap) and self.live else None
+        self._tables = tables
+        self._into = None if tables is None else tables.into
 
     def thrust(self, demand: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """As :meth:`Plan.thrust`; with the compiled kernel its checks run inside the kernel."""
@@ -190,8 +190,8 @@ class Linf(Allocator):
         if lower is None and upper is None:
             w = self._healthy if weights is None else check_weights(weights, self.thrusters)
             plan = self._plans(w)
-            if plan._into is not None:  # type: ignore[attr-defined]
-                return plan.checked(demand, w)  # type: ignore[attr-defined, no-any-return]
+            if isinstance(plan, LinfPlan) and plan._into is not None:
+                return plan.checked(demand, w)
         return super().allocate(demand, weights, lower=lower, upper=upper)
 
     def _rows_with_own_weights(self, taus: np.ndarray, w: np.ndarray) -> AllocationBatch:
@@ -204,7 +204,7 @@ class Linf(Allocator):
         lower, upper = self.lower, self.upper
         healthy = self._plans(np.ones(self.thrusters))  # full rank; only its bookkeeping is used
 
-        def batch(rows: np.ndarray) -> AllocationBatch:
+        def batch(rows: np.ndarray | slice) -> AllocationBatch:
             own = w[rows]
 
             def solve(block: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

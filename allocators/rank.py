@@ -45,7 +45,7 @@ def alive(
     if column_norms is None:
         column_norms = np.linalg.norm(np.asarray(effectiveness, dtype=float), axis=0)
     norms = column_norms * w
-    largest = np.max(norms, axis=-1, keepdims=True)
+    largest = norms.max(axis=-1, keepdims=True)
     return (w > 0.0) & (norms > DEAD_TOL * largest)
 
 

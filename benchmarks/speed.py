@@ -16,6 +16,7 @@ from __future__ import annotations
 import time
 import tracemalloc
 from collections.abc import Callable, Mapping, Sequence
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -152,6 +153,22 @@ def core_layouts() -> dict[str, tuple[np.ndarray, tuple[np.ndarray, np.ndarray] 
     }
 
 
+def _best_of(repeat: int, call: Callable[[], object]) -> tuple[float, float]:
+    """The shortest wall time and the shortest process CPU time [s] of ``repeat`` calls.
+
+    The CPU time (all threads of this process) is what the call cost this process whatever share of the
+    machine it got: on a machine shared with other jobs the wall time also counts their turns (this one
+    had 2 cores and up to 16 runnable processes), so both are reported, the wall time being the target's.
+    """
+    wall, cpu = np.inf, np.inf
+    for _ in range(repeat):
+        start, start_cpu = time.perf_counter(), time.process_time()
+        call()
+        wall = min(wall, time.perf_counter() - start)
+        cpu = min(cpu, time.process_time() - start_cpu)
+    return wall, cpu
+
+
 def _per_call(call: object, demands: np.ndarray) -> np.ndarray:
     """Wall time [s] of ``call(demand)`` for each row."""
     times = np.empty(len(demands))
@@ -174,8 +191,9 @@ def core_speed(
     Columns: ``thrust_median_us``, ``thrust_p999_us``, ``thrust_max_us`` (``linf``'s ``plan.thrust``
     over ``calls`` random demands in [-0.6, 0.6]^k, healthy weights); ``allocate_us`` (median of the
     checked public ``allocate``), ``cvxpy_us`` (``linf-cvxpy``'s) and their ratio ``allocate_speedup``;
-    ``per_s_N`` (``allocate_many`` rows per second with one weight vector, best of 3 at N rows) and
-    ``peak_MB`` (tracemalloc's peak of the largest batch, the inputs excluded).
+    ``per_s_N`` (``allocate_many`` rows per second with one weight vector, best of 3 at N rows),
+    ``cpu_per_s_N`` (the same per CPU second of this process, :func:`_best_of`) and ``peak_MB``
+    (tracemalloc's peak of the largest batch, the inputs excluded).
     """
     records = []
     rng = np.random.default_rng(0)
@@ -204,12 +222,9 @@ def core_speed(
         record["allocate_speedup"] = float(record["cvxpy_us"]) / float(record["allocate_us"])
         for count in rows:
             batch = rng.uniform(-0.6, 0.6, size=(count, k))
-            best = np.inf
-            for _ in range(3):
-                start = time.perf_counter()
-                linf.allocate_many(batch)
-                best = min(best, time.perf_counter() - start)
-            record[f"per_s_{count:.0e}"] = count / best
+            wall, cpu = _best_of(3, partial(linf.allocate_many, batch))
+            record[f"per_s_{count:.0e}"] = count / wall
+            record[f"cpu_per_s_{count:.0e}"] = count / cpu
         tracemalloc.start()
         linf.allocate_many(batch)
         record["peak_MB"] = tracemalloc.get_traced_memory()[1] / 1e6
@@ -268,7 +283,8 @@ def weights_speed(fresh: int = 300, cvxpy_calls: int = 200, rows: int = 10**5) -
 
     ``prepare_us``: median ``prepare(w)`` for ``fresh`` weight vectors never seen before; ``cvxpy_us``:
     median ``linf-cvxpy`` ``allocate``; ``per_row_per_s``: ``allocate_many`` rows per second at ``rows``
-    rows each with its own weights (best of 3).
+    rows each with its own weights (best of 3), ``per_row_cpu_per_s`` the same per CPU second
+    (:func:`_best_of`).
     """
     from plant import vehicles
 
@@ -287,12 +303,13 @@ def weights_speed(fresh: int = 300, cvxpy_calls: int = 200, rows: int = 10**5) -
     cvxpy = _median_us(allocators.create("linf-cvxpy", b, bounds=bounds).allocate, demands)
     batch = rng.uniform(-0.6, 0.6, size=(rows, b.shape[0]))
     own = rng.uniform(0.2, 1.0, size=(rows, b.shape[1]))
-    best = np.inf
-    for _ in range(3):
-        start = time.perf_counter()
-        linf.allocate_many(batch, own)
-        best = min(best, time.perf_counter() - start)
-    return {"prepare_us": 1e6 * float(np.median(times)), "cvxpy_us": cvxpy, "per_row_per_s": rows / best}
+    wall, cpu = _best_of(3, lambda: linf.allocate_many(batch, own))
+    return {
+        "prepare_us": 1e6 * float(np.median(times)),
+        "cvxpy_us": cvxpy,
+        "per_row_per_s": rows / wall,
+        "per_row_cpu_per_s": rows / cpu,
+    }
 
 
 def large_layout_speed(calls: int = 200, cvxpy_calls: int = 100) -> pd.DataFrame:
@@ -429,13 +446,17 @@ def targets_markdown(
         )
     else:
         lines.append("| `plan.thrust`, compiled vs numpy | numba not installed | ≥ 5x faster |")
-    rates = " / ".join(f"{core['per_s_1e+06'][name]:.2g}" for name in ["odin", *six] if "per_s_1e+06" in core)
+    rates = " / ".join(
+        f"{core['per_s_1e+06'][name]:.2g} ({core['cpu_per_s_1e+06'][name]:.2g} per CPU s)"
+        for name in ["odin", *six]
+        if "per_s_1e+06" in core
+    )
     lines.append(
         f"| `allocate_many` at N = 1e6, Odin / {' / '.join(six)} [rows/s] | {rates} | ≥ 2e7 / ≥ 5e6 |"
     )
     lines.append(
-        f"| `allocate_many` with per-row weights, Heavy, N = 1e5 [rows/s] | {weights['per_row_per_s']:.2g} | "
-        f"≥ 5e5 |"
+        f"| `allocate_many` with per-row weights, Heavy, N = 1e5 [rows/s] | {weights['per_row_per_s']:.2g} "
+        f"({weights['per_row_cpu_per_s']:.2g} per CPU s) | ≥ 5e5 |"
     )
     if helix is not None:
         lines.append(

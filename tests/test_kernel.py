@@ -398,3 +398,102 @@ def test_an_effectiveness_short_of_rank_falls_back_to_the_range_map():
     result = linf.allocate(demand)
     assert isinstance(linf.prepare().map, allocators.exact.ExactMap) and result.rank_deficient
     assert np.all(np.isfinite(result.thrust)) and np.all(np.abs(result.thrust) <= 1.0)
+
+
+# ------------------------------------------------------------ the checks fused into the compiled calls
+
+
+ODIN = allocators.ODIN_EFFECTIVENESS
+
+
+def _linf_plan(b: np.ndarray) -> tuple[allocators.Allocator, allocators.base.Plan]:
+    linf = allocators.create("linf", b)
+    return linf, linf._plans(linf._healthy)
+
+
+@pytest.mark.skipif(not kernel_numba.AVAILABLE, reason="numba is not installed (the [numba] extra)")
+def test_the_compiled_kernel_flags_a_thrust_outside_its_bounds():
+    """A plan array whose bounds for thruster 0 leave no interval (lower > upper): the kernel's clip
+    cannot land inside, and its check says so (UNSAFE, code UNSAFE_CODE) instead of passing it on."""
+    _, plan = _linf_plan(HEAVY)
+    table_map = plan.map
+    broken = table_map._plan.copy()
+    broken[0] = table_map.upper[0] + 0.5  # lower_0 above upper_0
+    demand = np.array([0.3, -0.2, 0.1, 0.05, 0.2, -0.1])
+    out = np.empty(8)
+    assert kernel_numba._into(table_map._kernel.ints, table_map._kernel.floats, broken, demand, out) < 0.0
+    _, codes, failed = table_map._kernel.batch(broken, table_map.weights, np.array([demand, demand]))
+    assert failed == 2 and codes.tolist() == [kernel.UNSAFE_CODE] * 2
+    _, fine, none = table_map._kernel.batch(table_map._plan, table_map.weights, np.array([demand]))
+    assert none == 0 and fine[0] == Outcome.OPTIMAL
+
+
+@pytest.mark.skipif(not kernel_numba.AVAILABLE, reason="numba is not installed (the [numba] extra)")
+@pytest.mark.parametrize(("written", "reason"), [(np.nan, "NON_FINITE"), (2.0, "OUT_OF_BOUNDS")])
+def test_a_checked_call_whose_kernel_fails_its_check_is_answered_by_the_net(written, reason):
+    """allocate()'s one compiled call: a kernel that writes a bad thrust and says so (UNSAFE) hands the
+    demand to the safety net, which answers exactly and records why."""
+    linf, plan = _linf_plan(ODIN)
+    demand = np.array([0.41, 0.35, 0.27])
+    expected = linf.allocate(demand).thrust
+
+    def failing(tau: np.ndarray, out: np.ndarray) -> float:
+        out[:] = written
+        return kernel_numba.UNSAFE
+
+    object.__setattr__(plan, "_into", failing)
+    result = linf.allocate(demand)
+    assert result.rescue is allocators.Rescue[reason] and "safety net" in result.status
+    np.testing.assert_allclose(result.thrust, expected, atol=1e-12)
+    np.testing.assert_allclose(result.achieved, demand, atol=1e-9)
+
+
+def test_a_batch_row_that_fails_the_check_is_answered_by_the_net_and_the_rest_are_kept(monkeypatch):
+    """The coded batch: the row flagged UNSAFE_CODE (here a NaN row) goes to the net, the others keep the
+    kernel's thrust and share read-only bookkeeping arrays."""
+    linf, plan = _linf_plan(ODIN)
+    demands = np.array([[0.41, 0.35, 0.27], [0.2, -0.1, 0.05], [3.0, 2.0, -1.0]])
+    expected = linf.allocate_many(demands)
+    assert not expected.rescued.any() and not expected.fallback.flags.writeable
+    table_map = plan.map
+    solve_codes = table_map.solve_codes
+
+    def nan_row(taus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        thrust, found = solve_codes(taus)
+        thrust[1] = np.nan
+        optimum = np.where(found == Outcome.DIRECTION_PRESERVED, 2.0, 0.5)  # t* > 1 where it was
+        return thrust, kernel_map.codes(thrust, optimum, table_map.lower, table_map.upper)
+
+    monkeypatch.setattr(table_map, "solve_codes", nan_row)
+    batch = linf.allocate_many(demands)
+    assert batch.rescue.tolist() == [
+        allocators.Rescue.NONE,
+        allocators.Rescue.NON_FINITE,
+        allocators.Rescue.NONE,
+    ]
+    np.testing.assert_allclose(batch.thrust, expected.thrust, atol=1e-12)
+    assert batch[2].outcome is Outcome.DIRECTION_PRESERVED
+
+
+@pytest.mark.skipif(not kernel_numba.AVAILABLE, reason="numba is not installed (the [numba] extra)")
+@pytest.mark.parametrize("name", ["odin", "generic-6x8", "heavy"])
+def test_batches_spread_over_threads_equal_the_single_thread_kernel(name):
+    """Rows beyond 2 PARALLEL_BLOCK go to the parallel kernel (the composed one on flat layouts): the
+    same rows as the one-thread kernel, per-row weights too."""
+    b = LAYOUTS[name]
+    weights, lower, upper = _case(b, 3)
+    rng = np.random.default_rng(4)
+    rows = 2 * kernel_numba.PARALLEL_BLOCK + 17
+    demands = _demands(b, weights, lower, upper, rng, rows)
+    linf = allocators.create("linf", b, bounds=(lower, upper))
+    table_map = linf.prepare(weights).map
+    spread = linf.allocate_many(demands, weights)
+    one, optimum = table_map.solve_many(demands)  # the one-thread tables kernel
+    np.testing.assert_allclose(spread.thrust, one, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(spread.outcome, np.where(optimum > 1.0, 4, 0))
+    per_row = rng.uniform(0.3, 1.0, size=(rows, b.shape[1]))
+    many = linf.allocate_many(demands, per_row)
+    for row in range(0, rows, 4099):
+        np.testing.assert_allclose(
+            many.thrust[row], linf.prepare(per_row[row]).thrust(demands[row]), atol=1e-12
+        )
