@@ -158,12 +158,19 @@ class TableMap:
         return thrust, codes(thrust, optimum, self.lower, self.upper)
 
     @cached_property
-    def _flat_maps(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """(g transposed (k, F), M (F, m, k)): level 0's composed per-facet maps (:func:`kernel.composed`)
-        where no plane is degenerate and they are small, for the compiled batch (a scan and one product
-        per row); derived on the first batch, not per plan."""
+    def _flat_maps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """(h transposed (k, P), 1 / d (2, P), M (2P, m, k)): level 0's unit normals, inverse offsets and
+        composed per-facet maps (:func:`kernel.composed`) where no plane is degenerate and the maps are
+        small, for the compiled batch (a scan and one product per row); derived on the first batch, not
+        per plan."""
         flat = kernel.composed(self.structure.tables, self.offsets, self.weights, self.lower, self.upper)
-        return None if flat is None else (np.ascontiguousarray(flat[0].T), flat[1])
+        if flat is None:
+            return None
+        t = self.structure.tables
+        p0, p1 = (int(v) for v in t.level_planes[0])
+        with np.errstate(divide="ignore"):
+            inverse = 1.0 / self.offsets[p0:p1].T
+        return np.ascontiguousarray(t.normal[p0:p1].T), np.ascontiguousarray(inverse), flat[1]
 
 
 def codes(thrust: np.ndarray, optimum: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:

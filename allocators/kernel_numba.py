@@ -485,7 +485,8 @@ def _batch_parallel(
 
 @_inline
 def _composed_rows(
-    scaled: np.ndarray,
+    normals: np.ndarray,
+    inverse: np.ndarray,
     maps: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
@@ -495,10 +496,12 @@ def _composed_rows(
     first: int,
     end: int,
 ) -> int:  # pragma: no cover - compiled
-    """:func:`_rows` over the composed per-facet maps of a flat level 0 (kernel.composed): ``scaled``
-    (k, F) the scaled normals g_f transposed, ``maps`` (F, m, k). The arithmetic of
-    kernel.evaluate_composed: t* = max_f g_f . x, T = M_f x, Durham-scaled and clipped, then checked."""
-    k, count = scaled.shape
+    """:func:`_rows` over the composed per-facet maps of a flat level 0 (kernel.composed): ``normals``
+    (k, P) the planes' unit normals transposed, ``inverse`` (2, P) 1 / d(+h) and 1 / d(-h), ``maps``
+    (2P, m, k) the thrust map of facet 2p (+h) and 2p + 1 (-h). The scores are the tables kernel's
+    (h.x times the inverse offset of the side with the sign of h.x), then T = M_f x, Durham-scaled and
+    clipped, then checked."""
+    k, count = normals.shape
     m = maps.shape[1]
     x, scores = np.empty(k), np.empty(count)
     failed = 0
@@ -518,11 +521,18 @@ def _composed_rows(
         for i in range(k):
             xi = x[i]
             for q in range(count):
-                scores[q] += scaled[i, q] * xi
-        best, facet = -np.inf, 0
+                scores[q] += normals[i, q] * xi
+        for q in range(count):
+            value = scores[q]
+            scores[q] = value * inverse[0, q] if value >= 0.0 else -value * inverse[1, q]
+        best, plane = -np.inf, 0
         for q in range(count):
             if scores[q] > best:
-                best, facet = scores[q], q
+                best, plane = scores[q], q
+        value = 0.0
+        for i in range(k):  # h.x of the chosen plane again, summed in the same order
+            value += normals[i, plane] * x[i]
+        facet = 2 * plane + (0 if value >= 0.0 else 1)
         factor = peak if peak * best <= 1.0 else 1.0 / best
         safe = 0.0 <= best < np.inf
         for j in range(m):
@@ -542,7 +552,8 @@ def _composed_rows(
 
 @_jit
 def _composed_batch(
-    scaled: np.ndarray,
+    normals: np.ndarray,
+    inverse: np.ndarray,
     maps: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
@@ -551,12 +562,13 @@ def _composed_batch(
     codes: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
     """:func:`_composed_rows` over every row, on this thread."""
-    return _composed_rows(scaled, maps, lower, upper, demands, out, codes, 0, demands.shape[0])
+    return _composed_rows(normals, inverse, maps, lower, upper, demands, out, codes, 0, demands.shape[0])
 
 
 @_parallel
 def _composed_batch_parallel(
-    scaled: np.ndarray,
+    normals: np.ndarray,
+    inverse: np.ndarray,
     maps: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
@@ -571,7 +583,7 @@ def _composed_batch_parallel(
     for block in numba.prange(blocks):
         first = block * PARALLEL_BLOCK
         end = min(first + PARALLEL_BLOCK, rows)
-        failed[block] = _composed_rows(scaled, maps, lower, upper, demands, out, codes, first, end)
+        failed[block] = _composed_rows(normals, inverse, maps, lower, upper, demands, out, codes, first, end)
     return int(failed.sum())
 
 
@@ -588,18 +600,21 @@ def _spread(serial: Any, parallel: Any, rows: int, *arguments: Any) -> int:
 
 
 def composed_batch(
-    scaled: np.ndarray, maps: np.ndarray, lower: np.ndarray, upper: np.ndarray, demands: np.ndarray
+    normals: np.ndarray,
+    inverse: np.ndarray,
+    maps: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    demands: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """(thrust (N, m), codes (N,) int8, failed) for finite rows (N, k) over composed maps (see
-    :func:`_composed_rows`; ``scaled`` (k, F) C-contiguous); codes as :meth:`Compiled.batch`."""
+    :func:`_composed_rows`, C-contiguous arrays); codes as :meth:`Compiled.batch`."""
     rows = demands.shape[0]
     out = np.empty((rows, maps.shape[1]))
     codes = np.empty(rows, dtype=np.int8)
     x = np.ascontiguousarray(demands, dtype=float)
-    failed = _spread(
-        _composed_batch, _composed_batch_parallel, rows, scaled, maps, lower, upper, x, out, codes
-    )
-    return out, codes, failed
+    arguments = (normals, inverse, maps, lower, upper, x, out, codes)
+    return out, codes, _spread(_composed_batch, _composed_batch_parallel, rows, *arguments)
 
 
 @_jit

@@ -9,6 +9,7 @@ fixed operation count), public ``allocate`` against ``linf-cvxpy`` on the same l
 throughput up to N = 1e6 and its peak extra memory (tracemalloc, which numpy reports to).
 
     python -m benchmarks.speed            # prints every table; the README's speed table comes from it
+    python -m benchmarks.speed --targets  # issue 15's tables only (the per-method tables take minutes)
 """
 
 from __future__ import annotations
@@ -472,8 +473,26 @@ def targets_markdown(
     return "\n".join(lines)
 
 
+def targets() -> dict[str, Any]:
+    """Issue 15's measures, printed: the core's table and the targets table (one run)."""
+    core = core_speed()
+    weights_table = weights_speed()
+    large = large_layout_speed()
+    compiled = compiled_speed()
+    helix = helix_knowledge_cost()
+    with pd.option_context(
+        "display.float_format", "{:.3g}".format, "display.width", 200, "display.max_columns", 20
+    ):
+        print(f"allocation core (linf, healthy weights; times in µs, throughput in rows/s)\n{core.T}\n")
+        print(core_markdown(core))
+        print(f"\nlayouts beyond the old MAX_FACETS\n{large}\n\nplan.thrust compiled vs numpy\n{compiled}\n")
+        print(targets_markdown(core, weights_table, large, compiled, helix))
+    return {"core": core, "large": large, "compiled": compiled}
+
+
 def main(per_call: int = 500, batch: int = 100_000) -> Mapping[str, pd.DataFrame]:
-    """Odin under Table 2's faults W = diag(1, 3/4, 1/2, 1): per-call and batch tables, printed."""
+    """Odin under Table 2's faults W = diag(1, 3/4, 1/2, 1): per-call and batch tables, printed; then
+    :func:`targets`."""
     weights = np.array([1.0, 0.75, 0.5, 1.0])
     calls = allocator_speed(
         ["linf-cvxpy", "casadi", "casadi-qp", "direct", "qp", "qp-osqp", "qp-osqp-warm"],
@@ -488,22 +507,15 @@ def main(per_call: int = 500, batch: int = 100_000) -> Mapping[str, pd.DataFrame
             batch_speed(["linf"], many, rowwise).rename(index={"linf": "linf (weights per row)"}),
         ]
     )
-    core = core_speed()
-    weights_table = weights_speed()
-    large = large_layout_speed()
-    compiled = compiled_speed()
-    helix = helix_knowledge_cost()
     with pd.option_context(
         "display.float_format", "{:.3g}".format, "display.width", 200, "display.max_columns", 20
     ):
         print(f"Odin, W = diag({weights.tolist()}), {per_call} attainable demands x 3 calls each\n{calls}\n")
         print(f"allocate_many, {batch} demands\n{batches}\n")
-        print(f"allocation core (linf, healthy weights; times in µs, throughput in rows/s)\n{core.T}\n")
-        print(core_markdown(core))
-        print(f"\nlayouts beyond the old MAX_FACETS\n{large}\n\nplan.thrust compiled vs numpy\n{compiled}\n")
-        print(targets_markdown(core, weights_table, large, compiled, helix))
-    return {"per_call": calls, "batch": batches, "core": core, "large": large, "compiled": compiled}
+    return {"per_call": calls, "batch": batches, **targets()}
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    targets() if sys.argv[1:] == ["--targets"] else main()
