@@ -383,7 +383,6 @@ class Plan(Shaped, _Immutable, metaclass=Frozen):
         outcome, iterations = np.empty(rows, dtype=np.int8), np.empty(rows, dtype=int)
         fallback, stage = np.full(rows, None, dtype=object), np.full(rows, None, dtype=object)
         rescue = np.empty(rows, dtype=np.int8)
-        shared = weights.strides[0] == 0  # one weight vector broadcast over the rows: no copy of N rows
         start = time.perf_counter()
         for first in range(0, rows, BATCH_ROWS):
             block = slice(first, first + BATCH_ROWS)
@@ -395,23 +394,7 @@ class Plan(Shaped, _Immutable, metaclass=Frozen):
             thrust[block], outcome[block], iterations[block] = batch.thrust, batch.outcome, batch.iterations
             fallback[block], stage[block], rescue[block] = batch.fallback, batch.stage, batch.rescue
         elapsed = time.perf_counter() - start
-        kept = np.broadcast_to(weights[0].copy(), weights.shape) if shared and rows else np.array(weights)
-        return AllocationBatch(
-            thrust=thrust,
-            demand=taus,
-            weights=kept,
-            outcome=outcome,
-            rank_deficient=np.full(rows, self.rank_deficient),
-            fallback=fallback,
-            stage=stage,
-            rescue=rescue,
-            method=self.method,
-            iterations=iterations,
-            solve_time=np.full(rows, elapsed / max(rows, 1)),
-            effectiveness=self.effectiveness,
-            bounds=(self.lower, self.upper),
-            tolerance=self.tolerance,
-        )
+        return self._batch_of(taus, weights, thrust, outcome, iterations, fallback, stage, rescue, elapsed)
 
     def _coded_batch(
         self,
@@ -454,7 +437,23 @@ class Plan(Shaped, _Immutable, metaclass=Frozen):
                 )
                 fallback[index], stage[index], rescue[index] = single.fallback, single.stage, single.rescue
         elapsed = time.perf_counter() - start
-        shared = weights.strides[0] == 0
+        return self._batch_of(taus, weights, thrust, outcome, iterations, fallback, stage, rescue, elapsed)
+
+    def _batch_of(
+        self,
+        taus: np.ndarray,
+        weights: np.ndarray,
+        thrust: np.ndarray,
+        outcome: np.ndarray,
+        iterations: np.ndarray,
+        fallback: np.ndarray,
+        stage: np.ndarray,
+        rescue: np.ndarray,
+        elapsed: float,
+    ) -> AllocationBatch:
+        """The :class:`AllocationBatch` of checked rows; the per-row constants as read-only broadcasts."""
+        rows = taus.shape[0]
+        shared = weights.strides[0] == 0  # one weight vector broadcast over the rows: no copy of N rows
         kept = np.broadcast_to(weights[0].copy(), weights.shape) if shared and rows else np.array(weights)
         return AllocationBatch(
             thrust=thrust,
