@@ -41,6 +41,11 @@ UNSAFE = -1.0
 #: Row codes written by the batch kernels: the :class:`allocators.results.Outcome` values of ``linf``'s
 #: two answers (beside :data:`allocators.kernel.UNSAFE_CODE` for a row whose thrust failed the check).
 OPTIMAL, DIRECTION_PRESERVED = int(Outcome.OPTIMAL), int(Outcome.DIRECTION_PRESERVED)
+#: Whether large batches are spread over numba's threads. Off by default, a measured choice: on the
+#: development machine (2 cores shared with other jobs, load 7-18) the threads made ``allocate_many``
+#: 3-8x slower in wall time and doubled its CPU time (benchmarks.speed: 1e4 rows on one thread against
+#: 1e5 rows on two, one run); on an idle multi-core machine set it True.
+PARALLEL = False
 #: Rows per block of the parallel batch kernel (and the fewest rows worth starting threads for).
 PARALLEL_BLOCK = 8192
 _PARALLEL_LOCK = threading.Lock()
@@ -588,10 +593,12 @@ def _composed_batch_parallel(
 
 
 def _spread(serial: Any, parallel: Any, rows: int, *arguments: Any) -> int:
-    """``parallel(*arguments)`` for large batches when numba has threads and no other call holds the
-    parallel kernels (numba's default threading layer is not re-entrant), else ``serial(*arguments)``;
-    rows are independent and computed by the same code, so the answer is the same either way."""
-    if rows >= 2 * PARALLEL_BLOCK and numba.get_num_threads() > 1 and _PARALLEL_LOCK.acquire(False):
+    """``parallel(*arguments)`` for large batches when :data:`PARALLEL`, numba has threads and no other
+    call holds the parallel kernels (numba's default threading layer is not re-entrant), else
+    ``serial(*arguments)``; rows are independent and computed by the same code, so the answer is the same
+    either way."""
+    wanted = PARALLEL and rows >= 2 * PARALLEL_BLOCK and numba.get_num_threads() > 1
+    if wanted and _PARALLEL_LOCK.acquire(False):
         try:
             return int(parallel(*arguments))
         finally:

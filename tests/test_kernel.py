@@ -477,9 +477,10 @@ def test_a_batch_row_that_fails_the_check_is_answered_by_the_net_and_the_rest_ar
 
 @pytest.mark.skipif(not kernel_numba.AVAILABLE, reason="numba is not installed (the [numba] extra)")
 @pytest.mark.parametrize("name", ["odin", "generic-6x8", "heavy"])
-def test_batches_spread_over_threads_equal_the_single_thread_kernel(name):
-    """Rows beyond 2 PARALLEL_BLOCK go to the parallel kernel (the composed one on flat layouts): the
-    same rows as the one-thread kernel, per-row weights too."""
+def test_batches_spread_over_threads_equal_the_single_thread_kernel(name, monkeypatch):
+    """With PARALLEL, rows beyond 2 PARALLEL_BLOCK go to the parallel kernel (the composed one on flat
+    layouts): the same rows as the one-thread kernel, per-row weights too."""
+    monkeypatch.setattr(kernel_numba, "PARALLEL", True)
     b = LAYOUTS[name]
     weights, lower, upper = _case(b, 3)
     rng = np.random.default_rng(4)
