@@ -129,6 +129,9 @@ class Observed:
         d rhs / d state (the EKF's A); central differences if omitted.
     tuning : Tuning, optional
         The vehicle's record of :data:`TUNING`; by default the one with this many DOF.
+    step : callable, optional
+        ``step(state, tau)``: the RK4 step of ``rhs`` over ``dt``, compiled (``closedloop.compiled``);
+        RK4 over ``rhs`` if omitted.
     """
 
     def __init__(
@@ -141,6 +144,7 @@ class Observed:
         seed: int | None,
         jacobian: Rhs | None = None,
         tuning: Tuning | None = None,
+        step: Rhs | None = None,
     ) -> None:
         dofs = initial.size // 2
         if dofs not in POSES:
@@ -178,7 +182,9 @@ class Observed:
             initial_bias_std=tuple(spreads),
         )
         fix = np.random.default_rng(fix_seed).standard_normal(2 * dofs)
-        self.filter = ExtendedKalmanFilter(rhs, settings, initial + start_std * fix, jacobian=jacobian)
+        self.filter = ExtendedKalmanFilter(
+            rhs, settings, initial + start_std * fix, jacobian=jacobian, step=step
+        )
 
     def seen(self, step: int, state: np.ndarray) -> np.ndarray:
         estimate = self.filter.correct(self.sensors.readings(step, state))
@@ -198,8 +204,9 @@ def navigation(
     jacobian: Rhs | None = None,
     *,
     tuning: Tuning | None = None,
+    step: Rhs | None = None,
 ) -> Navigation:
     """:class:`TrueState` if ``conditions`` sense nothing, else :class:`Observed` (same arguments)."""
     if not conditions.senses:
         return TrueState()
-    return Observed(conditions, rhs, initial, dt, angles, seed, jacobian, tuning)
+    return Observed(conditions, rhs, initial, dt, angles, seed, jacobian, tuning, step)

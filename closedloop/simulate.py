@@ -54,6 +54,7 @@ import allocators
 import controllers
 from closedloop import conditions as presets
 from closedloop.allocation import build_allocator
+from closedloop.compiled import CompiledModel
 from closedloop.conditions import Conditions
 from closedloop.fault_knowledge import FaultKnowledge, check_knowledge
 from closedloop.navigation import TUNING, navigation
@@ -254,17 +255,19 @@ def simulate(
     reach = command_reach(dt, plant.thrusters)
     initial = case.initial_state
     angles = tuple(int(i) for i in view.angles)
+    compiled = CompiledModel(believed, dt)  # compiled on first use: never in the ideal harness
     seen_by = navigation(
         world,
-        believed.rhs,
+        compiled.rhs,
         initial,
         dt,
         angles,
         run_seed,
-        believed.jacobian,
+        compiled.jacobian,
         tuning=TUNING.get(plant_vehicle.name),
+        step=compiled.step,
     )
-    told = FaultKnowledge(knowledge, true_weights, believed.rhs, effectiveness, scale, dt)
+    told = FaultKnowledge(knowledge, true_weights, compiled.rhs, effectiveness, scale, dt)
 
     states, seen = np.empty((steps, 2 * n)), np.empty((steps, 2 * n))
     velocity = np.empty((steps, n))

@@ -196,7 +196,10 @@ class ThrusterFaultEstimator:
                 f"thrusters {np.flatnonzero(self._floor <= 0.0).tolist()} produce no acceleration"
             )
         self._hold = round(settings.hold / settings.dt)
+        self._floor_matrix = (1.0 - self._forget) * np.diag(self._floor)
+        self._no_force = np.zeros(dofs)
         self._information = np.diag(self._floor)
+        self._inverse = np.linalg.inv(self._information)
         self._unclamped = np.ones(thrusters)
         self._weights = np.ones(thrusters)
         self._residual = np.zeros(dofs)
@@ -220,11 +223,11 @@ class ThrusterFaultEstimator:
                 f"got {x.shape} and {command.shape}"
             )
         nu = x[self._dofs :]
-        drift = self._rhs(x, np.zeros(self._dofs))[self._dofs :]
+        drift = self._rhs(x, self._no_force)[self._dofs :]
         if self._previous is not None:
             self._regress(nu, drift)
         self._previous = (nu.copy(), drift, command.copy())
-        confidence = np.clip(1.0 - self._floor * np.diag(np.linalg.inv(self._information)), 0.0, 1.0)
+        confidence = np.clip(1.0 - self._floor * np.diag(self._inverse), 0.0, 1.0)
         self._test(time, confidence)
         return FaultEstimate(
             time, _frozen(self._weights), _frozen(confidence), _frozen(self._alarms), self._detections
@@ -238,10 +241,9 @@ class ThrusterFaultEstimator:
         self._regressor = self._beta * self._regressor + (1.0 - self._beta) * (self._gain * command)
         y = self._residual[self._rows] / self._reach
         phi = self._regressor[self._rows] / self._reach[:, None]
-        self._information = (
-            self._forget * self._information + (1.0 - self._forget) * np.diag(self._floor) + phi.T @ phi
-        )
-        step = np.linalg.solve(self._information, phi.T @ (y - phi @ self._unclamped))
+        self._information = self._forget * self._information + self._floor_matrix + phi.T @ phi
+        self._inverse = np.linalg.inv(self._information)  # for the step and the confidence alike
+        step = self._inverse @ (phi.T @ (y - phi @ self._unclamped))
         self._unclamped = self._unclamped + step
         self._weights = np.clip(self._unclamped, 0.0, 1.0)
 

@@ -63,6 +63,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.stats import chi2
@@ -72,6 +73,7 @@ from plant.sensors import Measurement
 
 Rhs = Callable[[np.ndarray, np.ndarray], np.ndarray]
 Jacobian = Callable[[np.ndarray, np.ndarray], np.ndarray]
+Step = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 def _per_entry(name: str, values: tuple[float, ...], count: int, *, positive: bool, what: str) -> np.ndarray:
@@ -240,6 +242,10 @@ class ExtendedKalmanFilter:
         [eta; nu]_{0|-1}, the estimate at t = 0 before any reading; the biases start at 0.
     jacobian : callable, optional
         ``jacobian(state, tau) -> A`` (n, n) = d rhs / d state; central differences if omitted.
+    step : callable, optional
+        ``step(state, tau) -> state`` after ``settings.dt``: the RK4 step of ``rhs``, compiled, say
+        (``closedloop.compiled``); RK4 over ``rhs`` if omitted. It must be that step: it is a speed
+        option, not a different model.
     """
 
     def __init__(
@@ -249,16 +255,19 @@ class ExtendedKalmanFilter:
         initial_state: np.ndarray,
         *,
         jacobian: Jacobian | None = None,
+        step: Step | None = None,
     ) -> None:
         n = 2 * settings.dofs
         x0 = np.array(initial_state, dtype=float)
         if x0.shape != (n,) or not np.all(np.isfinite(x0)):
             raise ValueError(f"initial_state must be {n} finite values ([eta; nu]), got {initial_state!r}")
         self._n = n
-        self._rhs = rhs
         self._jacobian = jacobian if jacobian is not None else lambda x, tau: numerical_jacobian(rhs, x, tau)
         self.settings = settings
         self._dt = settings.dt
+        self._model_step = (
+            step if step is not None else lambda x, tau: rk4_step(lambda state: rhs(state, tau), x, self._dt)
+        )
         self._process = (
             np.concatenate(
                 [
@@ -281,6 +290,9 @@ class ExtendedKalmanFilter:
                 )
             )
         )
+        self._diagonal = np.diag_indices(x0.size)
+        self._identity = np.eye(x0.size)
+        self._selections: dict[tuple[str, tuple[int, ...]], tuple[Any, ...]] = {}
         self._step = 0
         self._history: deque[_Step] = deque([_Step((x0, p0))], maxlen=settings.history + 1)
         self._x, self._p = x0, p0
@@ -365,48 +377,62 @@ class ExtendedKalmanFilter:
         n = self._n
         a = np.zeros((x.size, x.size))
         a[:n, :n] = self._jacobian(x[:n], tau) * self._dt
-        return np.eye(x.size) + a + 0.5 * (a @ a)
+        return self._identity + a + 0.5 * (a @ a)
 
     def _propagate(
         self, x: np.ndarray, p: np.ndarray, tau: np.ndarray, phi: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         n = self._n
         x_next = x.copy()
-        x_next[:n] = rk4_step(lambda state: self._rhs(state, tau), x[:n], self._dt)
+        x_next[:n] = self._model_step(x[:n], tau)
         p_next = phi @ p @ phi.T
-        p_next[np.diag_indices_from(p_next)] += self._process
+        p_next[self._diagonal] += self._process
         return x_next, 0.5 * (p_next + p_next.T)
 
     def _update(self, x: np.ndarray, p: np.ndarray, reading: _Reading) -> tuple[np.ndarray, np.ndarray]:
         measurement = reading.measurement
-        index = np.array(measurement.indices)
-        h = np.zeros((index.size, x.size))
-        h[np.arange(index.size), index] = 1.0
-        for row, i in enumerate(measurement.indices):
-            column = self._bias_column.get((measurement.sensor, i))
-            if column is not None:
-                h[row, column] = 1.0
+        h, wrapped, diagonal = self._selection(measurement.sensor, measurement.indices)
         innovation = measurement.values - h @ x
-        wrapped = np.array([i in self._angles for i in measurement.indices])
-        innovation[wrapped] = (innovation[wrapped] + np.pi) % (2.0 * np.pi) - np.pi
+        if wrapped is not None:
+            innovation[wrapped] = (innovation[wrapped] + np.pi) % (2.0 * np.pi) - np.pi
         variance = np.square(measurement.std)
         ph = p @ h.T
         s = h @ ph
-        s[np.diag_indices_from(s)] += variance
+        s[diagonal] += variance
+        inverse = np.linalg.inv(s)  # one factorisation for the gate and the gain (S is 1 x 1 to 6 x 6)
         if reading.accepted is None:
-            reading.accepted = self._gate(measurement.sensor, innovation, s)
+            reading.accepted = self._gate(measurement.sensor, innovation, inverse)
         if not reading.accepted:
             return x, p
-        gain = np.linalg.solve(s, ph.T).T
-        joseph = np.eye(x.size) - gain @ h
+        gain = ph @ inverse
+        joseph = self._identity - gain @ h
         p_next = joseph @ p @ joseph.T + (gain * variance) @ gain.T
         return x + gain @ innovation, 0.5 * (p_next + p_next.T)
 
-    def _gate(self, sensor: str, innovation: np.ndarray, s: np.ndarray) -> bool:
-        """The chi-square gate of the module docstring, with its lock-out guard; counts rejections."""
+    def _selection(
+        self, sensor: str, indices: tuple[int, ...]
+    ) -> tuple[np.ndarray, np.ndarray | None, tuple[np.ndarray, np.ndarray]]:
+        """H of a reading of ``indices`` by ``sensor`` (its components plus their biases), which of its
+        rows are angles (None: none) and the diagonal of S; built once per (sensor, indices)."""
+        key = (sensor, indices)
+        if key not in self._selections:
+            rows = np.arange(len(indices))
+            h = np.zeros((len(indices), self._identity.shape[0]))
+            h[rows, np.array(indices)] = 1.0
+            for row, i in enumerate(indices):
+                column = self._bias_column.get((sensor, i))
+                if column is not None:
+                    h[row, column] = 1.0
+            wrapped = np.array([i in self._angles for i in indices])
+            self._selections[key] = (h, wrapped if wrapped.any() else None, (rows, rows))
+        return self._selections[key]
+
+    def _gate(self, sensor: str, innovation: np.ndarray, inverse: np.ndarray) -> bool:
+        """The chi-square gate of the module docstring (``inverse`` = S^-1), with its lock-out guard;
+        counts rejections."""
         if self.settings.gate >= 1.0:
             return True
-        distance = float(innovation @ np.linalg.solve(s, innovation))
+        distance = float(innovation @ inverse @ innovation)
         if innovation.size not in self._thresholds:
             self._thresholds[innovation.size] = float(chi2.ppf(self.settings.gate, innovation.size))
         rejected = self._rejections.get(sensor, 0)

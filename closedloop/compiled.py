@@ -1,0 +1,120 @@
+"""The model the estimators believe, compiled once per run: rhs, one RK4 step and d rhs / d state.
+
+The observer (:mod:`closedloop.navigation`) re-runs its model over the last d / dt steps whenever a
+late reading arrives (about 1.25 extra RK4 steps per control step under ``harbour``: the USBL's 0.3 s,
+the DVL's 50 ms and the depth sensor's 20 ms), linearises it once per step, and the fault estimator
+(:mod:`estimation.faults`) evaluates its drift once per step. In Python the Heavy's right-hand side
+costs about 45 us a call and the CasADi Jacobian, called as a Function with numpy arguments, about
+250 us (most of it the conversion of the arguments), so these model calls were most of the cost of a
+harbour run. :class:`CompiledModel` evaluates the same expressions (the vehicle's own
+:meth:`plant.vehicles.Vehicle.casadi_rhs`, built from the same equations as its numpy ``rhs``, and
+CasADi's exact Jacobian of it) as CasADi SX Functions in place, through ``Function.buffer`` (no
+argument conversion): a few microseconds a call. The RK4 step is :func:`plant.integrators.rk4_step`
+itself, written over SX. They agree with the numpy right-hand side to rounding (``tests/test_compiled.py``:
+1e-12 relative on random states); a run through them agrees with the numpy model's run to 1e-9 relative.
+
+Without the optional ``casadi`` extra the model falls back to the vehicle's numpy ``rhs``, RK4 over it
+and :meth:`~plant.vehicles.Vehicle.jacobian`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from plant.integrators import rk4_step
+from plant.optional import casadi
+from plant.rigid_body import check_pitch
+from plant.vehicles import Vehicle
+
+
+class _InPlace:
+    """A CasADi Function of dense vector arguments evaluated through its buffer into one dense output."""
+
+    def __init__(self, function: Any, sizes: tuple[int, ...], shape: tuple[int, ...]) -> None:
+        self._arguments = [np.zeros(size) for size in sizes]
+        self._result = np.zeros(int(np.prod(shape)))
+        self._shape = shape
+        buffer, self._trigger = function.buffer()
+        for i, argument in enumerate(self._arguments):
+            buffer.set_arg(i, argument.data)
+        buffer.set_res(0, self._result.data)
+        self._buffer = buffer  # keeps the buffer (and the views into our arrays) alive
+
+    def __call__(self, *arguments: np.ndarray) -> np.ndarray:
+        for target, value in zip(self._arguments, arguments, strict=True):
+            target[:] = value
+        self._trigger()
+        if len(self._shape) == 1:
+            return self._result.copy()
+        return self._result.reshape(self._shape[::-1]).T.copy()  # CasADi writes column-major
+
+
+class CompiledModel:
+    """``rhs``, ``step`` (RK4 over ``dt``) and ``jacobian`` of ``vehicle`` in still water (module docstring).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The believed vehicle.
+    dt : float
+        The step of :meth:`step`.
+    """
+
+    def __init__(self, vehicle: Vehicle, dt: float) -> None:
+        self.vehicle = vehicle
+        self.dt = float(dt)
+        self._pitch = vehicle.dofs == 6
+
+    @cached_property
+    def _functions(self) -> tuple[Callable[..., np.ndarray], ...]:
+        """(rhs, step, jacobian), built on first use (a run that never estimates pays nothing)."""
+        vehicle, n, k = self.vehicle, 2 * self.vehicle.dofs, self.vehicle.dofs
+        if not self.compiled:
+            return (
+                vehicle.rhs,
+                lambda x, tau: rk4_step(lambda s: vehicle.rhs(s, tau), x, self.dt),
+                vehicle.jacobian,
+            )
+        ca = casadi()
+        f = vehicle.casadi_rhs()
+        state, tau = ca.SX.sym("state", n), ca.SX.sym("tau", k)
+        derivative = f(state, tau)
+        following = rk4_step(lambda s: f(s, tau), state, self.dt)
+        jacobian = ca.densify(ca.jacobian(derivative, state))
+        return (
+            _InPlace(ca.Function("rhs", [state, tau], [derivative]), (n, k), (n,)),
+            _InPlace(ca.Function("rk4", [state, tau], [following]), (n, k), (n,)),
+            _InPlace(ca.Function("jacobian", [state, tau], [jacobian]), (n, k), (n, n)),
+        )
+
+    @cached_property
+    def compiled(self) -> bool:
+        """True when the CasADi Functions are used (False: the numpy fallback, no ``casadi``)."""
+        try:
+            casadi()
+        except ImportError:
+            return False
+        return True
+
+    def _checked(self, state: np.ndarray) -> None:
+        if self._pitch:
+            check_pitch(float(state[4]))
+
+    def rhs(self, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """d state / dt at (state, tau), as :meth:`plant.vehicles.Vehicle.rhs` in still water."""
+        self._checked(state)
+        return self._functions[0](state, tau)
+
+    def step(self, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """One RK4 step of :meth:`rhs` over ``dt`` with ``tau`` held."""
+        self._checked(state)
+        return self._functions[1](state, tau)
+
+    def jacobian(self, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """d rhs / d state at (state, tau)."""
+        self._checked(state)
+        return self._functions[2](state, tau)

@@ -1,0 +1,71 @@
+"""The estimators' compiled model is the vehicle's own model: same rhs, RK4 step and Jacobian to rounding."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from closedloop.compiled import CompiledModel
+from plant import vehicles
+from plant.integrators import rk4_step
+from plant.rigid_body import PitchSingularityError
+
+
+def _states(vehicle: vehicles.Vehicle, count: int = 50) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(3)
+    states = rng.uniform(-0.8, 0.8, (count, 2 * vehicle.dofs))
+    forces = rng.uniform(-40.0, 40.0, (count, vehicle.dofs))
+    return states, forces
+
+
+@pytest.mark.parametrize("name", ["odin", "bluerov2-heavy"])
+def test_compiled_rhs_step_and_jacobian_equal_the_vehicles_numpy_model(name: str) -> None:
+    vehicle = vehicles.get(name)
+    model = CompiledModel(vehicle, 0.01)
+    assert model.compiled
+    for state, tau in zip(*_states(vehicle), strict=True):
+        derivative = vehicle.rhs(state, tau)
+        np.testing.assert_allclose(model.rhs(state, tau), derivative, rtol=1e-12, atol=1e-12)
+        following = rk4_step(lambda x, tau=tau: vehicle.rhs(x, tau), state, 0.01)
+        np.testing.assert_allclose(model.step(state, tau), following, rtol=1e-13, atol=1e-14)
+        np.testing.assert_allclose(model.jacobian(state, tau), vehicle.jacobian(state, tau), atol=1e-10)
+
+
+def test_compiled_outputs_are_fresh_arrays_not_views_of_the_buffer() -> None:
+    vehicle = vehicles.get("bluerov2-heavy")
+    model = CompiledModel(vehicle, 0.01)
+    states, forces = _states(vehicle, 2)
+    first = model.step(states[0], forces[0])
+    kept = first.copy()
+    model.step(states[1], forces[1])
+    np.testing.assert_array_equal(first, kept)
+
+
+def test_compiled_model_refuses_the_pitch_singularity_like_the_numpy_model() -> None:
+    vehicle = vehicles.get("bluerov2-heavy")
+    state = np.zeros(12)
+    state[4] = np.pi / 2
+    with pytest.raises(PitchSingularityError):
+        vehicle.rhs(state, np.zeros(6))
+    with pytest.raises(PitchSingularityError):
+        CompiledModel(vehicle, 0.01).step(state, np.zeros(6))
+
+
+def test_without_casadi_the_model_is_the_vehicles_numpy_rhs_rk4_and_jacobian(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import closedloop.compiled
+
+    def missing() -> None:
+        raise ImportError("no casadi")
+
+    monkeypatch.setattr(closedloop.compiled, "casadi", missing)
+    vehicle = vehicles.get("bluerov2-heavy")
+    model = CompiledModel(vehicle, 0.01)
+    assert not model.compiled
+    states, forces = _states(vehicle, 3)
+    for state, tau in zip(states, forces, strict=True):
+        np.testing.assert_array_equal(model.rhs(state, tau), vehicle.rhs(state, tau))
+        following = rk4_step(lambda x, tau=tau: vehicle.rhs(x, tau), state, 0.01)
+        np.testing.assert_array_equal(model.step(state, tau), following)
+        np.testing.assert_array_equal(model.jacobian(state, tau), vehicle.jacobian(state, tau))
