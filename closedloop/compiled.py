@@ -25,9 +25,11 @@ from typing import Any
 
 import numpy as np
 
+from estimation.observer import numerical_jacobian
+from plant.environment import Water
 from plant.integrators import rk4_step
 from plant.optional import casadi
-from plant.rigid_body import check_pitch
+from plant.rigid_body import RigidBodyParameters, check_pitch, fossen_6dof
 from plant.vehicles import Vehicle
 
 
@@ -54,7 +56,7 @@ class _InPlace:
 
 
 class CompiledModel:
-    """``rhs``, ``step`` (RK4 over ``dt``) and ``jacobian`` of ``vehicle`` in still water (module docstring).
+    """``rhs``, ``step`` (RK4 over ``dt``) and ``jacobian`` of ``vehicle`` (module docstring).
 
     Parameters
     ----------
@@ -62,11 +64,20 @@ class CompiledModel:
         The believed vehicle.
     dt : float
         The step of :meth:`step`.
+    current : bool
+        False: the vehicle in still water, functions of the state [eta; nu]. True: in a horizontal
+        current (V_x, V_y) (inertial, m/s) through the relative velocity
+        (:meth:`plant.vehicles.Vehicle.rhs` with :class:`plant.environment.Water`), functions of
+        [eta; nu; V_x; V_y] returning [eta; nu]' (the observer's model with a current state,
+        ``closedloop.navigation``); the Jacobian then has the current's two columns too. Compiled for
+        6 DOF; Odin's relative-velocity model (``plant.environment.rhs_in_water``) is numpy only, so
+        for it the numpy fallback is used, with a central-difference Jacobian.
     """
 
-    def __init__(self, vehicle: Vehicle, dt: float) -> None:
+    def __init__(self, vehicle: Vehicle, dt: float, *, current: bool = False) -> None:
         self.vehicle = vehicle
         self.dt = float(dt)
+        self.current = current
         self._pitch = vehicle.dofs == 6
 
     @cached_property
@@ -74,26 +85,60 @@ class CompiledModel:
         """(rhs, step, jacobian), built on first use (a run that never estimates pays nothing)."""
         vehicle, n, k = self.vehicle, 2 * self.vehicle.dofs, self.vehicle.dofs
         if not self.compiled:
+            rhs = self._numpy_rhs
             return (
-                vehicle.rhs,
-                lambda x, tau: rk4_step(lambda s: vehicle.rhs(s, tau), x, self.dt),
-                vehicle.jacobian,
+                rhs,
+                lambda z, tau: rk4_step(lambda s: rhs(np.concatenate([s, z[n:]]), tau), z[:n], self.dt),
+                vehicle.jacobian if not self.current else lambda z, tau: numerical_jacobian(rhs, z, tau),
             )
         ca = casadi()
-        f = vehicle.casadi_rhs()
-        state, tau = ca.SX.sym("state", n), ca.SX.sym("tau", k)
-        derivative = f(state, tau)
-        following = rk4_step(lambda s: f(s, tau), state, self.dt)
-        jacobian = ca.densify(ca.jacobian(derivative, state))
+        size = n + 2 if self.current else n
+        model, tau = ca.SX.sym("state", size), ca.SX.sym("tau", k)
+        f: Any
+        if self.current:
+            parameters = vehicle.parameters
+            assert isinstance(parameters, RigidBodyParameters)  # compiled only in 6 DOF (see compiled)
+            water: Any = Water(current=(model[n], model[n + 1]))  # SX entries: the equations are generic
+
+            def in_current(state: Any, force: Any) -> Any:
+                return ca.vertcat(
+                    *fossen_6dof(
+                        ca.vertsplit(state),
+                        ca.vertsplit(force),
+                        parameters,
+                        ca.cos,
+                        ca.sin,
+                        ca.fabs,
+                        water,
+                        vehicle.reference_speed,
+                    )
+                )
+
+            f = in_current
+        else:
+            f = vehicle.casadi_rhs()
+        derivative = f(model[:n], tau)
+        following = rk4_step(lambda s: f(s, tau), model[:n], self.dt)
+        jacobian = ca.densify(ca.jacobian(derivative, model))
         return (
-            _InPlace(ca.Function("rhs", [state, tau], [derivative]), (n, k), (n,)),
-            _InPlace(ca.Function("rk4", [state, tau], [following]), (n, k), (n,)),
-            _InPlace(ca.Function("jacobian", [state, tau], [jacobian]), (n, k), (n, n)),
+            _InPlace(ca.Function("rhs", [model, tau], [derivative]), (size, k), (n,)),
+            _InPlace(ca.Function("rk4", [model, tau], [following]), (size, k), (n,)),
+            _InPlace(ca.Function("jacobian", [model, tau], [jacobian]), (size, k), (n, size)),
         )
+
+    def _numpy_rhs(self, model: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        n = 2 * self.vehicle.dofs
+        if not self.current:
+            return self.vehicle.rhs(model, tau)
+        water = Water(current=(float(model[n]), float(model[n + 1])))
+        return self.vehicle.rhs(model[:n], tau, water)
 
     @cached_property
     def compiled(self) -> bool:
-        """True when the CasADi Functions are used (False: the numpy fallback, no ``casadi``)."""
+        """True when the CasADi Functions are used (False: the numpy fallback: no ``casadi``, or Odin in
+        a current)."""
+        if self.current and self.vehicle.dofs != 6:
+            return False
         try:
             casadi()
         except ImportError:
@@ -105,16 +150,17 @@ class CompiledModel:
             check_pitch(float(state[4]))
 
     def rhs(self, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """d state / dt at (state, tau), as :meth:`plant.vehicles.Vehicle.rhs` in still water."""
+        """d [eta; nu] / dt at (state, tau), as :meth:`plant.vehicles.Vehicle.rhs`; ``state`` is [eta; nu],
+        or [eta; nu; V_x; V_y] with ``current``."""
         self._checked(state)
         return self._functions[0](state, tau)
 
     def step(self, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """One RK4 step of :meth:`rhs` over ``dt`` with ``tau`` held."""
+        """[eta; nu] after one RK4 step of :meth:`rhs` over ``dt`` with ``tau`` (and the current) held."""
         self._checked(state)
         return self._functions[1](state, tau)
 
     def jacobian(self, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """d rhs / d state at (state, tau)."""
+        """d rhs / d state at (state, tau): (n, n), or (n, n + 2) with ``current``."""
         self._checked(state)
         return self._functions[2](state, tau)

@@ -18,6 +18,23 @@ starts within 1 cm/s: a run starts from a known steady motion (at rest, or at it
 choice). With 5 cm/s the filter's first second of convergence looked like a thruster loss to the fault
 estimator (false alarms at 0.6 s on 1 of 5 seeds of ``tests/test_conditions.py``'s straight run).
 
+**Current.** The filter estimates the horizontal water current V_c = (V_x, V_y) (inertial, m/s) as two
+model parameters of ``estimation.observer`` (random walks V_c' = w_c): its model is the controller's
+model in that current, through the relative velocity (``closedloop.compiled``,
+:meth:`plant.vehicles.Vehicle.rhs` with a :class:`plant.environment.Water`), the same structure as the
+plant's. The DVL measures velocity over ground and the thrust model predicts the velocity through the
+water, so their difference is the current: observable with DVL and thrust model, and more weakly from
+the position fixes alone. Without it the filter read the thrust holding the vehicle against a current as
+an acceleration it never saw, and its velocity and position estimates were biased by it (``harbour``,
+Heavy, station keeping, linf, seed 1, last 20 s: 211 cm of position error against 9.6 cm in still water
+with the same sensors). The current is estimated only where a sensor reads velocity over ground (a DVL:
+``harbour``), from zero with a standard deviation of :attr:`Tuning.current_std`. Without one
+(``lab-tank``'s motion capture) a current would be told apart from an unmodelled force only through the
+model, and it soaked up the model's errors: on Odin's lab-tank straight runs of
+``tests/test_conditions.py`` it absorbed the quadratic drag mismatch (at 0.8 m/s two of the four
+thrusters flagged instead of all four, and the dead-thruster run failed its test); so there the filter
+keeps the still-water model (our choice).
+
 Per-vehicle tuning (:data:`TUNING`, the record of what was chosen for whom, and why):
 
 ``odin``
@@ -37,6 +54,17 @@ Per-vehicle tuning (:data:`TUNING`, the record of what was chosen for whom, and 
     is a larger acceleration: our choice, scaled from Odin's by the ratio of thrust per mass and checked
     in ``tests/test_navigation.py`` (the error bounds measured there).
 
+Both vehicles: the current's random walk q_c = 0.01 m/s per sqrt(s), about the driving intensity of the
+``harbour`` preset's Gauss-Markov current (sigma sqrt(2 / T_c) = 0.05 sqrt(2 / 60) = 0.009), and an
+initial standard deviation of 0.5 m/s (a harbour's tidal current, unknown at the start): our choice; the
+current is the water's, not the vehicle's. Measured on the Heavy holding station with the harbour
+sensors in a constant 0.3 m/s current and the plant's drag as the model's (``tests/test_navigation.py``):
+the estimate is within 3 cm/s of the truth from 10 s on. Under ``harbour`` itself, whose drag is
+quadratic while the model's is linear, the filter finds the current that makes the linear model's drag
+right, U_ref (V_c / U_ref)^2 for a reference speed U_ref, about 0.2 m/s for the true 0.3 (our
+measurement: 0.15 m/s off at the end, seeds 0-2): the velocity over ground stays right, which is what the
+controller needs.
+
 Which record applies: ``navigation(..., tuning=...)``; by default the one of the vehicle with that many
 DOF (3: Odin, 6: the Heavy).
 """
@@ -44,11 +72,12 @@ DOF (3: Odin, 6: the Heavy).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
 
+from closedloop.compiled import CompiledModel
 from closedloop.conditions import Conditions
 from estimation import ExtendedKalmanFilter, ObserverSettings
 from plant.sensors import SensorSuite
@@ -70,11 +99,17 @@ class Tuning:
     unmeasured_std : tuple of float
         The initial standard deviation of a component no sensor reads: (position, attitude, linear
         velocity, angular velocity).
+    current_walk : float
+        q_c, the random-walk intensity of each component of the estimated current, m/s per sqrt(s).
+    current_std : float
+        The current's initial standard deviation (it starts at zero), m/s.
     """
 
     acceleration_noise: tuple[float, float]
     position_noise: tuple[float, float] = (1e-3, 1e-3)
     unmeasured_std: tuple[float, float, float, float] = (0.1, 0.05, 0.01, 0.01)
+    current_walk: float = 0.01
+    current_std: float = 0.5
 
 
 #: The per-vehicle tuning record (module docstring), keyed by vehicle name.
@@ -97,6 +132,11 @@ class Navigation(Protocol):
         """Advance over [t_k, t_k + dt) under the force the controller believes it applies."""
         ...
 
+    @property
+    def current(self) -> np.ndarray | None:
+        """The estimated current (V_x, V_y) [m/s, inertial] at the last :meth:`seen`; None: not estimated."""
+        ...
+
 
 class TrueState:
     """The paper's harness: the controller reads the true state."""
@@ -105,6 +145,10 @@ class TrueState:
         return state
 
     def predict(self, tau: np.ndarray) -> None:
+        return None
+
+    @property
+    def current(self) -> np.ndarray | None:
         return None
 
 
@@ -116,7 +160,7 @@ class Observed:
     conditions : Conditions
         Its ``sensors`` are used.
     rhs : callable
-        The controller's model ``rhs(state, tau) -> state_dot``, state [eta; nu].
+        The controller's model ``rhs(state, tau) -> state_dot``, state [eta; nu], in still water.
     initial : array
         The true initial state; the filter starts from one noisy fix of it.
     dt : float
@@ -132,6 +176,10 @@ class Observed:
     step : callable, optional
         ``step(state, tau)``: the RK4 step of ``rhs`` over ``dt``, compiled (``closedloop.compiled``);
         RK4 over ``rhs`` if omitted.
+    in_current : CompiledModel, optional
+        The same model in a current (``CompiledModel(..., current=True)``): with it, and a sensor that
+        reads velocity over ground (u or v: a DVL), the filter estimates the current (module docstring)
+        and runs on this model; otherwise on ``rhs`` in still water.
     """
 
     def __init__(
@@ -145,6 +193,7 @@ class Observed:
         jacobian: Rhs | None = None,
         tuning: Tuning | None = None,
         step: Rhs | None = None,
+        in_current: CompiledModel | None = None,
     ) -> None:
         dofs = initial.size // 2
         if dofs not in POSES:
@@ -181,17 +230,32 @@ class Observed:
             bias_walk=tuple(walks),
             initial_bias_std=tuple(spreads),
         )
+        over_ground = any(c in ("u", "v") for s in self.sensors.sensors for c in s.measures)
+        if in_current is not None and over_ground:
+            rhs, jacobian, step = in_current.rhs, in_current.jacobian, in_current.step
+            settings = replace(
+                settings,
+                parameter_walk=(chosen.current_walk,) * 2,
+                initial_parameter_std=(chosen.current_std,) * 2,
+            )
         fix = np.random.default_rng(fix_seed).standard_normal(2 * dofs)
+        self._current: np.ndarray | None = None
         self.filter = ExtendedKalmanFilter(
             rhs, settings, initial + start_std * fix, jacobian=jacobian, step=step
         )
 
     def seen(self, step: int, state: np.ndarray) -> np.ndarray:
         estimate = self.filter.correct(self.sensors.readings(step, state))
+        if estimate.parameters.size:
+            self._current = np.array(estimate.parameters)
         return np.array(estimate.state)
 
     def predict(self, tau: np.ndarray) -> None:
         self.filter.predict(tau)
+
+    @property
+    def current(self) -> np.ndarray | None:
+        return self._current
 
 
 def navigation(
@@ -205,8 +269,9 @@ def navigation(
     *,
     tuning: Tuning | None = None,
     step: Rhs | None = None,
+    in_current: CompiledModel | None = None,
 ) -> Navigation:
     """:class:`TrueState` if ``conditions`` sense nothing, else :class:`Observed` (same arguments)."""
     if not conditions.senses:
         return TrueState()
-    return Observed(conditions, rhs, initial, dt, angles, seed, jacobian, tuning, step)
+    return Observed(conditions, rhs, initial, dt, angles, seed, jacobian, tuning, step, in_current)

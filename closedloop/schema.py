@@ -13,7 +13,8 @@ or ``X, Y, Z, K, M, N``) ``demand_*`` (normalised tau the controller asks for), 
 thruster ``thrust_i`` (commanded, normalised), ``delivered_i`` (after the thrusters' dynamics and the
 true weights; only when the thrusters have dynamics), ``weight_i`` (true) and ``known_weight_i`` (the
 allocator's); ``feasible``, ``status``, ``solve_time``. Then, only when their condition is on:
-``<pose>_hat, <velocity>_hat`` (the state the controller saw) with sensing; ``current_x, current_y``
+``<pose>_hat, <velocity>_hat`` (the state the controller saw) with sensing, and ``current_x_hat,
+current_y_hat`` (the observer's current) when it estimates one; ``current_x, current_y``
 (m/s, inertial) with water; ``w_hat_i`` and ``confidence_i`` with estimated fault knowledge.
 """
 
@@ -147,3 +148,8 @@ class Columns:
     @property
     def current(self) -> tuple[str, ...]:
         return ("current_x", "current_y")
+
+    @property
+    def current_estimate(self) -> tuple[str, ...]:
+        """``current_x_hat, current_y_hat``: the observer's estimate of the current (when it has one)."""
+        return _suffixed(self.current, "hat")

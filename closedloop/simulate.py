@@ -44,6 +44,7 @@ is, after :func:`closedloop.allocation.check_allocator`. With ``conditions`` ide
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -57,7 +58,7 @@ from closedloop.allocation import build_allocator
 from closedloop.compiled import CompiledModel
 from closedloop.conditions import Conditions
 from closedloop.fault_knowledge import FaultKnowledge, check_knowledge
-from closedloop.navigation import TUNING, navigation
+from closedloop.navigation import TUNING, Navigation, navigation
 from closedloop.real_plant import ConditionedPlant
 from closedloop.scenarios import Scenario, get
 from closedloop.schema import Columns
@@ -144,6 +145,24 @@ def _references(view: ModelView, eta: np.ndarray, eta_dot: np.ndarray, eta_ddot:
         return view.body_reference(eta, eta_dot, eta_ddot)
     pairs = [view.body_reference(eta[k], eta_dot[k], eta_ddot[k]) for k in range(eta.shape[0])]
     return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+
+
+def _fault_model(believed: Vehicle, dt: float, seen_by: Navigation) -> Callable[..., np.ndarray]:
+    """The fault estimator's model: the believed vehicle in the current the observer estimates (still
+    water before its first estimate, or when nothing is estimated); it reads the thrust holding
+    against a current as drag, not as a lost thruster."""
+    still = CompiledModel(believed, dt)
+    in_current = CompiledModel(believed, dt, current=True)
+
+    def model(state: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        current = seen_by.current
+        return (
+            still.rhs(state, tau)
+            if current is None
+            else in_current.rhs(np.concatenate([state, current]), tau)
+        )
+
+    return model
 
 
 def simulate(
@@ -255,19 +274,23 @@ def simulate(
     reach = command_reach(dt, plant.thrusters)
     initial = case.initial_state
     angles = tuple(int(i) for i in view.angles)
-    compiled = CompiledModel(believed, dt)  # compiled on first use: never in the ideal harness
+    # the estimators' model, compiled on first use (never in the ideal harness)
+    still = CompiledModel(believed, dt)
     seen_by = navigation(
         world,
-        compiled.rhs,
+        still.rhs,
         initial,
         dt,
         angles,
         run_seed,
-        compiled.jacobian,
+        still.jacobian,
         tuning=TUNING.get(plant_vehicle.name),
-        step=compiled.step,
+        step=still.step,
+        in_current=CompiledModel(believed, dt, current=True),
     )
-    told = FaultKnowledge(knowledge, true_weights, compiled.rhs, effectiveness, scale, dt)
+    told = FaultKnowledge(
+        knowledge, true_weights, _fault_model(believed, dt, seen_by), effectiveness, scale, dt
+    )
 
     states, seen = np.empty((steps, 2 * n)), np.empty((steps, 2 * n))
     velocity = np.empty((steps, n))
@@ -277,11 +300,13 @@ def simulate(
     feasible = np.empty(steps, dtype=bool)
     solve_time = np.empty(steps)
     status = np.empty(steps, dtype=object)
-    current = np.empty((steps, 2))
+    current, current_seen = np.empty((steps, 2)), np.zeros((steps, 2))
     state = initial
     for k in range(steps):
         states[k] = state
         seen[k] = observed = seen_by.seen(k, state)
+        if seen_by.current is not None:
+            current_seen[k] = seen_by.current
         reference = Reference(desired.eta[k], desired.eta_dot[k], desired.eta_ddot[k], q_d[k], q_d_dot[k])
         command = control.command(observed[:n], observed[n:], reference, dt)
         tau_bar = command.tau / scale
@@ -328,6 +353,8 @@ def simulate(
     columns.update(feasible=feasible, status=status, solve_time=solve_time)
     if world.senses:
         columns.update(zip(schema.estimate, seen.T, strict=True))
+    if seen_by.current is not None:
+        columns.update(zip(schema.current_estimate, current_seen.T, strict=True))
     if world.has_water:
         columns.update(zip(schema.current, current.T, strict=True))
     if knowledge == "estimated":

@@ -8,15 +8,21 @@ and the time the reading was valid, from sensors of different rates and latencie
 Method (Fossen 2011, *Handbook of Marine Craft Hydrodynamics and Motion Control*, Sec. 11.3, the
 discrete-time EKF; Simon 2006, *Optimal State Estimation*, Ch. 13):
 
-* **State**: x = [eta; nu; b], where b holds one bias per (sensor, component) listed in
+* **State**: x = [eta; nu; theta; b], where b holds one bias per (sensor, component) listed in
   ``ObserverSettings.biases`` (a gyro's rate bias, say), modelled as a random walk b' = w_b with
   intensity ``bias_walk`` (Farrell 2008, *Aided Navigation*, Sec. 4.9: bias states augmenting an
   aided-INS filter). A sensor with bias reads z = x_i + b_j + noise; the bias is observable because
-  another reading (the attitude, say) ties x_i down.
+  another reading (the attitude, say) ties x_i down. theta holds the model's own slowly varying
+  parameters, if any (``parameter_walk``, one intensity each; none by default): an ocean current, say,
+  which the model takes as a third block of its state, ``rhs([eta; nu; theta], tau) -> [eta; nu]'``,
+  and which is a random walk theta' = w_theta for the filter (estimating unknown, slowly varying model
+  parameters by augmenting the state: Simon 2006, Ch. 13; Fossen 2011, Ch. 11, carries slowly varying
+  environmental forces as a bias state the same way). Both start at zero.
 * **Predict** once per control step dt with the input tau_k held: [eta; nu]_{k+1|k} = RK4(rhs(., tau_k),
-  [eta; nu]_{k|k}, dt), b unchanged; P_{k+1|k} = Phi P_{k|k} Phi^T + Q dt with Phi = I + A dt +
-  (A dt)^2 / 2, the second-order truncation of expm(A dt) (Fossen's Phi = I + A h is its first-order
-  one), A = d rhs / d x at x_{k|k} (supplied or by central differences) and zero for b.
+  [eta; nu]_{k|k}, dt) with theta held, theta and b unchanged; P_{k+1|k} = Phi P_{k|k} Phi^T + Q dt
+  with Phi = I + A dt + (A dt)^2 / 2, the second-order truncation of expm(A dt) (Fossen's Phi = I + A h
+  is its first-order one), A = d rhs / d x at x_{k|k} (supplied or by central differences; with its
+  columns for theta) and zero rows for theta and b.
 * **Correct** when a reading arrives: H selects its components (plus the bias where it has one);
   K = P H^T S^-1 with S = H P H^T + R, R = diag(std^2) from the reading itself (the sensor's stated
   noise); x += K nu, P = (I - K H) P (I - K H)^T + K R K^T (the Joseph form, Simon 2006, Ch. 5, which
@@ -110,6 +116,10 @@ class ObserverSettings:
         The estimated biases: (sensor name, state index) whose readings carry one.
     bias_walk, initial_bias_std : tuple of float
         Per bias: the random-walk intensity q_b (units per sqrt(s)) and sqrt of its P_0 entry.
+    parameter_walk, initial_parameter_std : tuple of float
+        Per model parameter theta_j (module docstring; none by default): the random-walk intensity
+        (units per sqrt(s)) and sqrt of its P_0 entry. With parameters, ``rhs``, ``jacobian`` and
+        ``step`` take [eta; nu; theta].
     gate : float
         Probability of the chi-square innovation gate, in (0, 1]; 1 accepts every reading.
     max_rejections : int
@@ -129,6 +139,8 @@ class ObserverSettings:
     biases: tuple[tuple[str, int], ...] = ()
     bias_walk: tuple[float, ...] = ()
     initial_bias_std: tuple[float, ...] = ()
+    parameter_walk: tuple[float, ...] = ()
+    initial_parameter_std: tuple[float, ...] = ()
     gate: float = 0.9999
     max_rejections: int = 1
     relinearise: bool = False
@@ -136,6 +148,11 @@ class ObserverSettings:
     @property
     def dofs(self) -> int:
         return len(self.acceleration_noise)
+
+    @property
+    def parameters(self) -> int:
+        """The number of model parameters theta estimated (0 by default)."""
+        return len(self.parameter_walk)
 
     @property
     def history(self) -> int:
@@ -166,6 +183,14 @@ class ObserverSettings:
             )
         _per_entry("bias_walk", self.bias_walk, len(self.biases), positive=False, what="bias")
         _per_entry("initial_bias_std", self.initial_bias_std, len(self.biases), positive=True, what="bias")
+        _per_entry("parameter_walk", self.parameter_walk, self.parameters, positive=False, what="parameter")
+        _per_entry(
+            "initial_parameter_std",
+            self.initial_parameter_std,
+            self.parameters,
+            positive=True,
+            what="parameter",
+        )
         if not 0.0 < self.gate <= 1.0:
             raise ValueError(f"ObserverSettings.gate must lie in (0, 1], got {self.gate!r}")
         if self.max_rejections < 1:
@@ -174,12 +199,14 @@ class ObserverSettings:
 
 @dataclass(frozen=True, eq=False)
 class StateEstimate:
-    """The filter's estimate at ``time``: ``state`` = [eta; nu] (n,), its covariance (n, n), the biases."""
+    """The filter's estimate at ``time``: ``state`` = [eta; nu] (n,), its covariance (n, n), the biases and
+    the model parameters theta (empty without)."""
 
     time: float
     state: np.ndarray
     covariance: np.ndarray
     bias: np.ndarray
+    parameters: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def eta(self) -> np.ndarray:
@@ -214,15 +241,16 @@ class _Step:
 
 
 def numerical_jacobian(rhs: Rhs, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """A = d rhs / d state at (state, tau) by central differences, step 1e-6 max(1, |x_j|)."""
-    jacobian = np.empty((state.size, state.size))
+    """A = d rhs / d state at (state, tau) by central differences, step 1e-6 max(1, |x_j|); one column
+    per component of ``state``, one row per component of rhs."""
+    columns = []
     for j in range(state.size):
         h = 1e-6 * max(1.0, abs(state[j]))
         up, down = state.copy(), state.copy()
         up[j] += h
         down[j] -= h
-        jacobian[:, j] = (rhs(up, tau) - rhs(down, tau)) / (2.0 * h)
-    return jacobian
+        columns.append((rhs(up, tau) - rhs(down, tau)) / (2.0 * h))
+    return np.column_stack(columns)
 
 
 class ExtendedKalmanFilter:
@@ -235,13 +263,15 @@ class ExtendedKalmanFilter:
     Parameters
     ----------
     rhs : callable
-        ``rhs(state, tau) -> state_dot``, numpy (n,), (k,) -> (n,), n = 2 * settings.dofs.
+        ``rhs(state, tau) -> state_dot``, numpy (n,), (k,) -> (n,), n = 2 * settings.dofs; with model
+        parameters, state = [eta; nu; theta] (n + settings.parameters,) and the result still (n,).
     settings : ObserverSettings
         Noise, history depth, angle indices, biases and the gate.
     initial_state : array (n,)
         [eta; nu]_{0|-1}, the estimate at t = 0 before any reading; the biases start at 0.
     jacobian : callable, optional
-        ``jacobian(state, tau) -> A`` (n, n) = d rhs / d state; central differences if omitted.
+        ``jacobian(state, tau) -> A`` (n, n + parameters) = d rhs / d state; central differences if
+        omitted.
     step : callable, optional
         ``step(state, tau) -> state`` after ``settings.dt``: the RK4 step of ``rhs``, compiled, say
         (``closedloop.compiled``); RK4 over ``rhs`` if omitted. It must be that step: it is a speed
@@ -262,31 +292,43 @@ class ExtendedKalmanFilter:
         if x0.shape != (n,) or not np.all(np.isfinite(x0)):
             raise ValueError(f"initial_state must be {n} finite values ([eta; nu]), got {initial_state!r}")
         self._n = n
+        self._model = n + settings.parameters  # [eta; nu; theta]: what rhs, jacobian and step take
         self._jacobian = jacobian if jacobian is not None else lambda x, tau: numerical_jacobian(rhs, x, tau)
         self.settings = settings
         self._dt = settings.dt
-        self._model_step = (
-            step if step is not None else lambda x, tau: rk4_step(lambda state: rhs(state, tau), x, self._dt)
-        )
+        if step is not None:
+            self._model_step = step
+        elif settings.parameters == 0:
+            self._model_step = lambda x, tau: rk4_step(lambda state: rhs(state, tau), x, self._dt)
+        else:
+            self._model_step = lambda x, tau: rk4_step(
+                lambda state: rhs(np.concatenate([state, x[n:]]), tau), x[:n], self._dt
+            )
         self._process = (
             np.concatenate(
                 [
                     np.square(settings.position_noise),
                     np.square(settings.acceleration_noise),
+                    np.square(settings.parameter_walk),
                     np.square(settings.bias_walk),
                 ]
             )
             * self._dt
         )
         self._angles = set(settings.angles)
-        self._bias_column = {key: n + j for j, key in enumerate(settings.biases)}
+        self._bias_column = {key: self._model + j for j, key in enumerate(settings.biases)}
         self._rejections: dict[str, int] = {}
         self._thresholds: dict[int, float] = {}
-        x0 = np.concatenate([x0, np.zeros(len(settings.biases))])
+        x0 = np.concatenate([x0, np.zeros(settings.parameters + len(settings.biases))])
         p0 = np.diag(
             np.square(
                 np.concatenate(
-                    [settings.initial_position_std, settings.initial_velocity_std, settings.initial_bias_std]
+                    [
+                        settings.initial_position_std,
+                        settings.initial_velocity_std,
+                        settings.initial_parameter_std,
+                        settings.initial_bias_std,
+                    ]
                 )
             )
         )
@@ -305,11 +347,12 @@ class ExtendedKalmanFilter:
     @property
     def estimate(self) -> StateEstimate:
         """x_{k|k} and P_{k|k} given every reading processed so far."""
-        n = self._n
-        state, covariance, bias = self._x[:n].copy(), self._p[:n, :n].copy(), self._x[n:].copy()
-        for array in (state, covariance, bias):
+        n, m = self._n, self._model
+        state, covariance = self._x[:n].copy(), self._p[:n, :n].copy()
+        bias, parameters = self._x[m:].copy(), self._x[n:m].copy()
+        for array in (state, covariance, bias, parameters):
             array.setflags(write=False)
-        return StateEstimate(self.time, state, covariance, bias)
+        return StateEstimate(self.time, state, covariance, bias, parameters)
 
     @property
     def rejections(self) -> dict[str, int]:
@@ -373,18 +416,17 @@ class ExtendedKalmanFilter:
         self._x, self._p = x, p
 
     def _transition(self, x: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Phi = I + A dt + (A dt)^2 / 2 with A = d rhs / d x at x (zero for the biases)."""
-        n = self._n
+        """Phi = I + A dt + (A dt)^2 / 2 with A = d rhs / d x at x (zero rows for theta and b)."""
+        n, m = self._n, self._model
         a = np.zeros((x.size, x.size))
-        a[:n, :n] = self._jacobian(x[:n], tau) * self._dt
+        a[:n, :m] = self._jacobian(x[:m], tau) * self._dt
         return self._identity + a + 0.5 * (a @ a)
 
     def _propagate(
         self, x: np.ndarray, p: np.ndarray, tau: np.ndarray, phi: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        n = self._n
         x_next = x.copy()
-        x_next[:n] = self._model_step(x[:n], tau)
+        x_next[: self._n] = self._model_step(x[: self._model], tau)
         p_next = phi @ p @ phi.T
         p_next[self._diagonal] += self._process
         return x_next, 0.5 * (p_next + p_next.T)

@@ -146,3 +146,43 @@ def test_without_casadi_the_heavys_jacobian_falls_back_to_forward_differences(mo
     exact = heavy.jacobian(state, tau)
     monkeypatch.setattr(rigid_body, "casadi_jacobian", lambda parameters: None)
     np.testing.assert_allclose(heavy.jacobian(state, tau), exact, atol=1e-6)
+
+
+#: The harbour's sensors in a constant 0.3 m/s current, the plant's drag linear (as the model's).
+CONSTANT_CURRENT = Conditions(
+    "harbour sensing, constant current",
+    sensors=conditions.HARBOUR.sensors,
+    current=(0.3, 0.0),
+    thruster_time_constant=conditions.HARBOUR.thruster_time_constant,
+    thruster_rate_limit=conditions.HARBOUR.thruster_rate_limit,
+)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_filter_learns_a_constant_current_from_the_dvl_and_the_thrust_model(seed):
+    """Measured on seeds 0-4 (20 s): within 3 cm/s of the truth after 2.4 s at the latest, and at most
+    1.9 cm/s off from 10 s on; the bound is 3 cm/s from 10 s on, against a 0.3 m/s current."""
+    run = simulate("station-keeping", conditions=CONSTANT_CURRENT, seed=seed, duration=20.0)
+    off = np.hypot(run["current_x_hat"] - run["current_x"], run["current_y_hat"] - run["current_y"])
+    np.testing.assert_allclose(run["current_x"], 0.3)
+    assert off[run["t"] >= 10.0].max() < 0.03
+
+
+def test_station_keeping_in_the_harbours_current_is_decimetres_not_metres():
+    """Before the filter had a current state it read the thrust holding against the current as an
+    acceleration: 211 cm RMS over the last 20 s on this seed (163-345 cm on seeds 0-4); with it 9.9 cm
+    (6.1-19.8 cm on seeds 0-4, ``harbour``, linf, Heavy, dt = 0.01 s)."""
+    run = simulate("station-keeping", conditions="harbour", seed=1)
+    late = run["t"] >= run["t"].iloc[-1] - 20.0 + 1e-9
+    assert math.sqrt(float(np.mean(run["e_pos"][late] ** 2))) < 0.3
+    assert {"current_x_hat", "current_y_hat"} <= set(run.columns)
+
+
+def test_without_a_velocity_over_ground_sensor_the_filter_keeps_the_still_water_model():
+    from closedloop.compiled import CompiledModel
+
+    heavy = vehicles.get("bluerov2-heavy")
+    in_current = CompiledModel(heavy, 0.01, current=True)
+    for preset, parameters in ((conditions.LAB_TANK, 0), (conditions.HARBOUR, 2)):
+        observed = Observed(preset, heavy.rhs, np.zeros(12), 0.01, (3, 4, 5), 0, in_current=in_current)
+        assert observed.filter.settings.parameters == parameters
