@@ -67,6 +67,7 @@ METRICS: tuple[str, ...] = (
     "unapplied_fraction",
     "max_error_5_to_10s",
     "max_error_after_10s",
+    "rms_error_after_10s",
     "detection_delay",
     "missed_faults",
     "false_alarms",
@@ -86,6 +87,8 @@ HEAVY_ALLOCATORS: tuple[str, ...] = ("linf", "qp", "hybrid", "pinv")
 HEAVY_METRICS: dict[str, tuple[str, float]] = {
     "rms_position_error": ("RMS position [cm]", 100.0),
     "max_position_error": ("max position [cm]", 100.0),
+    "rms_error_after_10s": ("RMS position t > 10 s [cm]", 100.0),
+    "max_error_after_10s": ("max position t > 10 s [cm]", 100.0),
     "max_roll_error": ("max roll [deg]", 180.0 / math.pi),
     "max_pitch_error": ("max pitch [deg]", 180.0 / math.pi),
     "peak_thrust": ("peak abs(T)", 1.0),
@@ -212,7 +215,9 @@ def run_figures(run: pd.DataFrame, window: float = WINDOW) -> dict[str, float]:
     Tracking: ``rms_position_error``, ``max_position_error``, ``rms_heading_error``, ``time_to_band``,
     ``peak_thrust``, ``unapplied_fraction`` (:func:`closedloop.metrics` over the final ``window`` s);
     ``max_error_5_to_10s`` and ``max_error_after_10s``, max e_pos [m] over 5 s <= t <= 10 s and t > 10 s
-    (Sec. 5.1's "perfect tracking after the first 5 s" and its fault change at 10 s).
+    (Sec. 5.1's "perfect tracking after the first 5 s" and its fault change at 10 s), and
+    ``rms_error_after_10s``, the RMS of e_pos over t > 10 s: on a 60 s run the final window starts at
+    40 s, long after the faults' first transients, which is where a blind allocator pays.
     Faults, ``"estimated"`` runs only: ``detection_delay`` [s], the mean over the true fault onsets
     (a weight falling to :data:`FAULTY_WEIGHT` or below) of the time to the first detection of that
     thruster; ``missed_faults``, onsets never detected while the fault lasted; ``false_alarms``,
@@ -225,6 +230,7 @@ def run_figures(run: pd.DataFrame, window: float = WINDOW) -> dict[str, float]:
     between, after = (t >= 5.0) & (t <= 10.0), t > 10.0
     numbers["max_error_5_to_10s"] = float(error[between].max()) if between.any() else math.nan
     numbers["max_error_after_10s"] = float(error[after].max()) if after.any() else math.nan
+    numbers["rms_error_after_10s"] = float(np.sqrt(np.mean(error[after] ** 2))) if after.any() else math.nan
     numbers.update(detection_delay=math.nan, missed_faults=math.nan, false_alarms=math.nan)
     numbers["weight_error"] = math.nan
     if "w_hat_1" not in run.columns:
