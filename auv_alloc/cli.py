@@ -511,6 +511,12 @@ def _reproduce_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help=f"{QUICK_DURATION:g} s runs and the paper's two demands (a smoke test, not the paper)",
     )
+    parser.add_argument(
+        "--campaign",
+        action="store_true",
+        help="also the BlueROV2 Heavy's 5-seed campaign (720 runs: hours; resumed from "
+        "DIR/campaign-heavy/runs; with --quick its 36-run smoke test)",
+    )
 
 
 @subcommand(
@@ -529,6 +535,7 @@ def reproduce(args: argparse.Namespace) -> int:
         duration=QUICK_DURATION if args.quick else None,
         case_patterns=QUICK_CASES if args.quick else None,
         progress=True,
+        campaign=args.campaign,
     )
     for path in result.files:
         print(f"wrote {path}")

@@ -15,6 +15,10 @@ returning what it wrote:
 * :func:`study_runs`, :func:`study_table`, :func:`healthy_table`, :func:`reproduce_section`: the Heavy's
   study, every faulted scenario through ``linf``, ``qp``, ``hybrid`` and without accommodation, each with
   and without the rate-limit box, and its section of ``index.md``;
+* :func:`reproduce_campaign`: the Heavy's campaign (:func:`benchmarks.campaign.heavy_grid`, 720 runs
+  over seeds and conditions), resumable, and its part of ``index.md``; :func:`reproduce` runs it only
+  when asked (``campaign=True``, ``auv-alloc reproduce --campaign``), since it takes hours where the
+  rest takes minutes (README, "Heavy campaign");
 * :func:`reproduce`: all of the above, the T_m sweep of :mod:`auv_alloc.claims` and ``index.md``, which
   puts every figure and table next to what the paper reports (Sec. 4.3 and Sec. 5, quoted), and states
   each Sec. 5 claim over the T_m range where it holds, ideal and in a lab tank; then the Heavy's section.
@@ -42,6 +46,7 @@ import controllers
 from allocators.registry import allocator_class
 from auv_alloc import claims, tables
 from auv_alloc.runs import RunSpec, simulate_runs, slug
+from benchmarks import campaign as campaigns
 from benchmarks import runner, summary
 from benchmarks.cases import build_cases
 from benchmarks.files import write_benchmark
@@ -831,6 +836,55 @@ def markdown_table_block(table: pd.DataFrame, render: Callable[[pd.DataFrame], s
     return "(no runs)" if table.empty else render(table)
 
 
+# -- the BlueROV2 Heavy's campaign ----------------------------------------------------------------------
+
+#: Where :func:`reproduce` puts the campaign, under its output directory.
+CAMPAIGN_DIRECTORY = "campaign-heavy"
+
+
+@dataclass(frozen=True)
+class CampaignSection:
+    """What :func:`reproduce_campaign` wrote, how many runs it computed and reused, and how long it took."""
+
+    directory: Path
+    results: pd.DataFrame
+    files: tuple[Path, ...]
+    computed: int
+    reused: int
+    seconds: float
+
+    def markdown(self, root: Path) -> str:
+        """The campaign's part of ``index.md``: its summary table, links relative to ``root``."""
+        links = ", ".join(
+            f"[{p.relative_to(root).as_posix()}]({p.relative_to(root).as_posix()})" for p in self.files
+        )
+        return "\n".join(
+            [
+                "## BlueROV2 Heavy campaign (beyond the paper)",
+                "",
+                f"{len(self.results)} runs ({self.computed} computed, {self.reused} reused from "
+                f"{(self.directory / 'runs').relative_to(root).as_posix()}) in {self.seconds:.0f} s.",
+                "",
+                campaigns.heavy_markdown(self.results).split("\n", 2)[2],
+                f"Data: {links}",
+                "",
+            ]
+        )
+
+
+def reproduce_campaign(
+    directory: str | Path, *, jobs: int | None = None, quick: bool = False, progress: bool = False
+) -> CampaignSection:
+    """The Heavy's campaign in ``directory`` (``runs/`` resumed: valid records are not run again):
+    :func:`benchmarks.campaign.heavy_grid` at 5 seeds, or with ``quick`` its 36-run smoke test
+    (:func:`~benchmarks.campaign.heavy_quick_grid`); ``results.csv``, ``summary.csv``, ``summary.md``."""
+    out = Path(directory)
+    grid = campaigns.heavy_quick_grid() if quick else campaigns.heavy_grid()
+    done = campaigns.run_campaign(grid, out, jobs=jobs, progress=progress)
+    files = campaigns.write_campaign(done, out, draw=False)
+    return CampaignSection(out, done.results, tuple(files), done.computed, done.reused, done.seconds)
+
+
 # -- everything -----------------------------------------------------------------------------------------
 
 
@@ -850,6 +904,7 @@ def reproduce(
     case_patterns: Sequence[str] | None = None,
     allocator_names: Sequence[str] | None = None,
     progress: bool = False,
+    campaign: bool = False,
 ) -> Reproduction:
     """Tables 1-2, Figs. 9-15 with metrics, the allocator benchmark, the BlueROV2 Heavy study
     (``bluerov2-heavy/``) and ``index.md`` in ``directory``.
@@ -858,7 +913,9 @@ def reproduce(
     comparison runs :data:`CONTROLLERS`. ``duration`` shortens every run (default: the paper's),
     ``case_patterns`` / ``allocator_names`` narrow the benchmark (default: :func:`build_cases`' set, every
     allocator); ``jobs`` worker processes (default: all cores) run the closed-loop runs and the benchmark.
-    ``progress`` shows progress bars on stderr (closed-loop runs, then benchmark cases).
+    ``progress`` shows progress bars on stderr (closed-loop runs, then benchmark cases). ``campaign``
+    adds the Heavy's campaign (:func:`reproduce_campaign`, in :data:`CAMPAIGN_DIRECTORY`; its smoke test
+    when ``duration`` is given), resumable, and its section of ``index.md``.
     """
     start = time.perf_counter()
     out = Path(directory)
@@ -891,6 +948,12 @@ def reproduce(
     files += [*sorted((out / "claims" / "runs").glob("*.json")), out / "claims" / "claims.csv"]
     heavy = reproduce_section(out / "bluerov2-heavy", jobs=jobs, duration=duration, progress=progress)
     files += heavy.files
+    grid = (
+        reproduce_campaign(out / CAMPAIGN_DIRECTORY, jobs=jobs, quick=duration is not None, progress=progress)
+        if campaign
+        else None
+    )
+    files += grid.files if grid is not None else ()
     runs_note = "the paper's durations" if duration is None else f"every run shortened to {duration:g} s"
     note = (
         f"Written by `auv-alloc reproduce` ({runs_note}, {len(cases)} benchmark cases, "
@@ -899,5 +962,5 @@ def reproduce(
     index = out / "index.md"
     ranges = claims.claims_markdown(swept.results)
     paper = index_markdown(frame, runs, sweep.results, files, out, note, ranges)
-    index.write_text(paper + heavy.markdown(out))
+    index.write_text(paper + heavy.markdown(out) + (grid.markdown(out) if grid is not None else ""))
     return Reproduction((*files, index), time.perf_counter() - start)

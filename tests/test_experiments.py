@@ -205,3 +205,23 @@ def test_the_index_ends_with_the_bluerov2_heavy_study(quick_reproduction):
     assert "![track_3d](bluerov2-heavy/helix-fast/track_3d.png)" in heavy
     healthy = pd.read_csv(out / "bluerov2-heavy" / "healthy.csv")
     assert healthy["controller"].tolist() == ["cascaded", "pid", "cascaded", "pid"]
+
+
+def test_the_campaign_step_writes_its_summary_and_resumes_instead_of_rerunning(tmp_path, monkeypatch):
+    from benchmarks import campaign
+
+    tiny = campaign.heavy_grid(("helix",), ("ideal",), ("true",), ("linf", "pinv"), seeds=1, duration=1.0)
+    monkeypatch.setattr(campaign, "heavy_quick_grid", lambda: tiny)
+    first = experiments.reproduce_campaign(tmp_path / "campaign-heavy", jobs=1, quick=True)
+    assert (first.computed, first.reused, len(first.results)) == (2, 0, 2)
+    assert all(path.exists() for path in first.files)
+    again = experiments.reproduce_campaign(tmp_path / "campaign-heavy", jobs=1, quick=True)
+    assert (again.computed, again.reused) == (0, 2)
+    pd.testing.assert_frame_equal(
+        again.results.drop(columns=["wall_time"]), first.results.drop(columns=["wall_time"])
+    )
+    text = again.markdown(tmp_path)
+    rows = [line for line in text.splitlines() if line.startswith("|") and "helix" in line]
+    assert text.startswith("## BlueROV2 Heavy campaign") and len(rows) == 2  # one per allocator cell
+    assert all("ideal" in row for row in rows)
+    assert "campaign-heavy/summary.md" in text
