@@ -54,6 +54,7 @@ causes vanishes as w_hat converges instead of biasing w_hat towards healthy.
 
 from __future__ import annotations
 
+import importlib.util
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -180,6 +181,7 @@ class ThrusterFaultEstimator:
         gain = np.column_stack([rhs(zero, force[:, i])[dofs:] - drift for i in range(thrusters)])
         reach = np.sum(np.abs(gain), axis=1)
         self._rows = reach > 1e-12 * max(reach.max(), np.finfo(float).tiny)
+        self._row_index = np.flatnonzero(self._rows)
         if not np.any(self._rows):
             raise ValueError("no thruster produces any acceleration: the weights are unobservable")
         self._rhs = rhs
@@ -237,14 +239,20 @@ class ThrusterFaultEstimator:
         assert self._previous is not None  # update() regresses from the second sample on
         nu_old, drift_old, command = self._previous
         acceleration = (nu - nu_old) / self.settings.dt - 0.5 * (drift + drift_old)
-        self._residual = self._beta * self._residual + (1.0 - self._beta) * acceleration
-        self._regressor = self._beta * self._regressor + (1.0 - self._beta) * (self._gain * command)
-        y = self._residual[self._rows] / self._reach
-        phi = self._regressor[self._rows] / self._reach[:, None]
-        self._information = self._forget * self._information + self._floor_matrix + phi.T @ phi
-        self._inverse = np.linalg.inv(self._information)  # for the step and the confidence alike
-        step = self._inverse @ (phi.T @ (y - phi @ self._unclamped))
-        self._unclamped = self._unclamped + step
+        self._residual, self._regressor, self._information, self._inverse, self._unclamped = _recursion(
+            acceleration,
+            command,
+            self._residual,
+            self._regressor,
+            self._information,
+            self._unclamped,
+            self._gain,
+            self._row_index,
+            self._reach,
+            self._beta,
+            self._forget,
+            self._floor_matrix,
+        )
         self._weights = np.clip(self._unclamped, 0.0, 1.0)
 
     def _test(self, time: float, confidence: np.ndarray) -> None:
@@ -254,9 +262,10 @@ class ThrusterFaultEstimator:
         self._above = np.where(excited & (loss > s.detect_loss), self._above + 1, 0)
         raised = ~self._alarms & (self._above > self._hold)
         cleared = self._alarms & excited & (loss < s.clear_loss)
-        self._detections += tuple(
-            Detection(int(i), float(time), float(self._weights[i])) for i in np.flatnonzero(raised)
-        )
+        if raised.any():
+            self._detections += tuple(
+                Detection(int(i), float(time), float(self._weights[i])) for i in np.flatnonzero(raised)
+            )
         self._alarms = (self._alarms | raised) & ~cleared
 
 
@@ -264,3 +273,38 @@ def _frozen(array: np.ndarray) -> np.ndarray:
     copy = np.array(array)
     copy.setflags(write=False)
     return copy
+
+
+def _recursion(
+    acceleration: np.ndarray,
+    command: np.ndarray,
+    residual: np.ndarray,
+    regressor: np.ndarray,
+    information: np.ndarray,
+    unclamped: np.ndarray,
+    gain: np.ndarray,
+    rows: np.ndarray,
+    reach: np.ndarray,
+    beta: float,
+    forget: float,
+    floor: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One step of the module docstring's filtered regression and RLS: (r, Phi, Lambda, Lambda^-1, theta)
+    after the ``acceleration`` (the velocity increment less the drift) under ``command``; ``rows`` the DOFs
+    a thruster reaches, ``reach`` their normalisation, ``floor`` (1 - lambda) Delta. Plain numpy, compiled
+    by numba when it is installed."""
+    residual = beta * residual + (1.0 - beta) * acceleration
+    regressor = beta * regressor + (1.0 - beta) * (gain * command)
+    y = residual[rows] / reach
+    phi = regressor[rows] / reach.reshape(-1, 1)
+    phi_t = np.ascontiguousarray(phi.T)
+    information = forget * information + floor + np.dot(phi_t, phi)
+    inverse = np.linalg.inv(information)  # for the step and the confidence alike
+    unclamped = unclamped + np.dot(inverse, np.dot(phi_t, y - np.dot(phi, unclamped)))
+    return residual, regressor, information, inverse, unclamped
+
+
+if importlib.util.find_spec("numba") is not None:  # the optional extra: the same arithmetic, compiled
+    import numba
+
+    _recursion = numba.njit(cache=True)(_recursion)

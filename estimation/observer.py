@@ -66,6 +66,7 @@ recorded in ``closedloop.navigation`` (``TUNING``).
 
 from __future__ import annotations
 
+import importlib.util
 from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -332,7 +333,6 @@ class ExtendedKalmanFilter:
                 )
             )
         )
-        self._diagonal = np.diag_indices(x0.size)
         self._identity = np.eye(x0.size)
         self._selections: dict[tuple[str, tuple[int, ...]], tuple[Any, ...]] = {}
         self._step = 0
@@ -427,35 +427,20 @@ class ExtendedKalmanFilter:
     ) -> tuple[np.ndarray, np.ndarray]:
         x_next = x.copy()
         x_next[: self._n] = self._model_step(x[: self._model], tau)
-        p_next = phi @ p @ phi.T
-        p_next[self._diagonal] += self._process
-        return x_next, 0.5 * (p_next + p_next.T)
+        return x_next, _propagated_covariance(phi, p, self._process)
 
     def _update(self, x: np.ndarray, p: np.ndarray, reading: _Reading) -> tuple[np.ndarray, np.ndarray]:
         measurement = reading.measurement
-        h, wrapped, diagonal = self._selection(measurement.sensor, measurement.indices)
-        innovation = measurement.values - h @ x
-        if wrapped is not None:
-            innovation[wrapped] = (innovation[wrapped] + np.pi) % (2.0 * np.pi) - np.pi
+        h, wrapped = self._selection(measurement.sensor, measurement.indices)
         variance = np.square(measurement.std)
-        ph = p @ h.T
-        s = h @ ph
-        s[diagonal] += variance
-        inverse = np.linalg.inv(s)  # one factorisation for the gate and the gain (S is 1 x 1 to 6 x 6)
+        x_next, p_next, distance = _corrected(x, p, h, measurement.values, variance, wrapped)
         if reading.accepted is None:
-            reading.accepted = self._gate(measurement.sensor, innovation, inverse)
-        if not reading.accepted:
-            return x, p
-        gain = ph @ inverse
-        joseph = self._identity - gain @ h
-        p_next = joseph @ p @ joseph.T + (gain * variance) @ gain.T
-        return x + gain @ innovation, 0.5 * (p_next + p_next.T)
+            reading.accepted = self._gate(measurement.sensor, distance, variance.size)
+        return (x_next, p_next) if reading.accepted else (x, p)
 
-    def _selection(
-        self, sensor: str, indices: tuple[int, ...]
-    ) -> tuple[np.ndarray, np.ndarray | None, tuple[np.ndarray, np.ndarray]]:
-        """H of a reading of ``indices`` by ``sensor`` (its components plus their biases), which of its
-        rows are angles (None: none) and the diagonal of S; built once per (sensor, indices)."""
+    def _selection(self, sensor: str, indices: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """H of a reading of ``indices`` by ``sensor`` (its components plus their biases) and which of
+        its rows are angles; built once per (sensor, indices)."""
         key = (sensor, indices)
         if key not in self._selections:
             rows = np.arange(len(indices))
@@ -465,21 +450,60 @@ class ExtendedKalmanFilter:
                 column = self._bias_column.get((sensor, i))
                 if column is not None:
                     h[row, column] = 1.0
-            wrapped = np.array([i in self._angles for i in indices])
-            self._selections[key] = (h, wrapped if wrapped.any() else None, (rows, rows))
+            self._selections[key] = (h, np.array([i in self._angles for i in indices]))
         return self._selections[key]
 
-    def _gate(self, sensor: str, innovation: np.ndarray, inverse: np.ndarray) -> bool:
-        """The chi-square gate of the module docstring (``inverse`` = S^-1), with its lock-out guard;
-        counts rejections."""
+    def _gate(self, sensor: str, distance: float, size: int) -> bool:
+        """The chi-square gate of the module docstring on d^2 = ``distance`` of a reading of ``size``
+        components, with its lock-out guard; counts rejections."""
         if self.settings.gate >= 1.0:
             return True
-        distance = float(innovation @ inverse @ innovation)
-        if innovation.size not in self._thresholds:
-            self._thresholds[innovation.size] = float(chi2.ppf(self.settings.gate, innovation.size))
+        if size not in self._thresholds:
+            self._thresholds[size] = float(chi2.ppf(self.settings.gate, size))
         rejected = self._rejections.get(sensor, 0)
-        if distance <= self._thresholds[innovation.size] or rejected >= self.settings.max_rejections:
+        if distance <= self._thresholds[size] or rejected >= self.settings.max_rejections:
             self._rejections[sensor] = 0
             return True
         self._rejections[sensor] = rejected + 1
         return False
+
+
+# -- the numeric cores of predict and correct: plain numpy, compiled by numba when it is installed ----------
+
+
+def _propagated_covariance(phi: np.ndarray, p: np.ndarray, process: np.ndarray) -> np.ndarray:
+    """P_{k+1|k} = Phi P Phi^T + Q dt, symmetrised (module docstring)."""
+    following = np.dot(np.dot(phi, p), np.ascontiguousarray(phi.T))
+    for i in range(process.size):
+        following[i, i] += process[i]
+    return 0.5 * (following + following.T)
+
+
+def _corrected(
+    x: np.ndarray, p: np.ndarray, h: np.ndarray, values: np.ndarray, variance: np.ndarray, wrapped: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """(x, P) after fusing one reading (the Joseph form of the module docstring) and its d^2 = nu^T S^-1 nu
+    for the gate; ``wrapped`` marks the angle rows, whose innovations are wrapped to [-pi, pi)."""
+    innovation = values - np.dot(h, x)
+    for i in range(innovation.size):
+        if wrapped[i]:
+            innovation[i] = (innovation[i] + np.pi) % (2.0 * np.pi) - np.pi
+    ph = np.dot(p, np.ascontiguousarray(h.T))
+    s = np.dot(h, ph)
+    for i in range(variance.size):
+        s[i, i] += variance[i]
+    inverse = np.linalg.inv(s)  # one factorisation for the gate and the gain (S is 1 x 1 to 6 x 6)
+    distance = float(np.dot(innovation, np.dot(inverse, innovation)))
+    gain = np.dot(ph, inverse)
+    joseph = np.eye(x.size) - np.dot(gain, h)
+    following = np.dot(np.dot(joseph, p), np.ascontiguousarray(joseph.T)) + np.dot(
+        gain * variance, np.ascontiguousarray(gain.T)
+    )
+    return x + np.dot(gain, innovation), 0.5 * (following + following.T), distance
+
+
+if importlib.util.find_spec("numba") is not None:  # the optional extra: the same arithmetic, compiled
+    import numba
+
+    _propagated_covariance = numba.njit(cache=True)(_propagated_covariance)
+    _corrected = numba.njit(cache=True)(_corrected)

@@ -251,3 +251,31 @@ def test_bad_inputs_raise_clear_value_errors():
     estimator = ThrusterFaultEstimator(ODIN_RHS, ODIN.effectiveness, ODIN.force_scale, DEFAULTS)
     with pytest.raises(ValueError, match="thrust \\(4,\\)"):
         estimator.update(0.0, np.zeros(6), np.zeros(3))
+
+
+def test_the_compiled_recursion_equals_its_numpy_source():
+    """The RLS step runs compiled by numba when it is installed and as plain numpy without: the same
+    numbers to rounding."""
+    from estimation import faults
+
+    if not hasattr(faults._recursion, "py_func"):
+        pytest.skip("numba is not installed: only the numpy source runs")
+    rng = np.random.default_rng(11)
+    dofs, thrusters = 6, 8
+    a = rng.standard_normal((thrusters, thrusters))
+    arguments = (
+        rng.standard_normal(dofs),
+        rng.uniform(-1.0, 1.0, thrusters),
+        rng.standard_normal(dofs),
+        rng.standard_normal((dofs, thrusters)),
+        a @ a.T + np.eye(thrusters),
+        rng.uniform(0.0, 1.0, thrusters),
+        rng.standard_normal((dofs, thrusters)),
+        np.array([0, 1, 2, 5]),
+        rng.uniform(1.0, 2.0, 4),
+        0.98,
+        0.993,
+        np.diag(rng.uniform(0.01, 0.1, thrusters)),
+    )
+    for got, want in zip(faults._recursion(*arguments), faults._recursion.py_func(*arguments), strict=True):
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)

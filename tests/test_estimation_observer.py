@@ -323,3 +323,35 @@ def test_dropouts_leave_the_filter_predicting_through_the_gaps():
     start = round(SETTLE / DT)
     error = rms(estimates[start:] - truth[start:])
     assert np.all(error < np.array(POSITION_STD + VELOCITY_STD)), error
+
+
+def test_the_compiled_correction_and_prediction_cores_equal_their_numpy_source():
+    """The EKF's numeric cores run compiled by numba when it is installed; the same source, uncompiled,
+    is what runs without it: the two agree to rounding on random readings and covariances."""
+    from estimation import observer
+
+    if not hasattr(observer._corrected, "py_func"):
+        pytest.skip("numba is not installed: only the numpy source runs")
+    rng = np.random.default_rng(7)
+    for size, rows in ((17, 6), (17, 3), (9, 1)):
+        a = rng.standard_normal((size, size))
+        p = a @ a.T + np.eye(size)
+        x = rng.standard_normal(size)
+        h = np.zeros((rows, size))
+        h[np.arange(rows), rng.choice(size, rows, replace=False)] = 1.0
+        values, variance = rng.standard_normal(rows) * 4.0, rng.uniform(0.01, 1.0, rows)
+        wrapped = rng.random(rows) < 0.5
+        for got, want in zip(
+            observer._corrected(x, p, h, values, variance, wrapped),
+            observer._corrected.py_func(x, p, h, values, variance, wrapped),
+            strict=True,
+        ):
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+        phi = np.eye(size) + 0.01 * rng.standard_normal((size, size))
+        process = rng.uniform(0.0, 1e-4, size)
+        np.testing.assert_allclose(
+            observer._propagated_covariance(phi, p, process),
+            observer._propagated_covariance.py_func(phi, p, process),
+            rtol=1e-12,
+            atol=1e-12,
+        )
