@@ -13,7 +13,9 @@ name           trajectory                                               start   
 
 The vehicle starts at rest. Sec. 5's schedule (``plant.faults.PAPER_FAULTS``) stops at 30 s; on the 60 s
 sinusoid the second fault persists to the end. Sec. 5.3 compares tracking controllers and mentions no
-fault, so ``comparison`` is healthy.
+fault, so ``comparison`` is healthy. ``circle-healthy`` and ``sinusoid-healthy`` are the circle and the
+sinusoid without faults (not in the paper: the healthy reference of each faulted run, as the Heavy's
+twins are); ``comparison`` is healthy already and has no twin.
 
 The BlueROV2 Heavy's (6 DOF, ``vehicle="bluerov2-heavy"``), each with the faults of issue 14
 (:data:`HEAVY_FAULTS`: W = I up to 10 s; a vertical thruster, 5, bow starboard, dead from 10 s; from
@@ -206,7 +208,8 @@ HELIX_FAST = Scenario(
 )
 
 SCENARIOS: dict[str, Scenario] = {
-    **{s.name: s for s in (CIRCLE, SINUSOID, COMPARISON)},
+    **{s.name: s for own in (CIRCLE, SINUSOID) for s in (own, own.healthy())},
+    COMPARISON.name: COMPARISON,
     **{s.name: s for own in (HELIX, LAWNMOWER, STATION_KEEPING, HELIX_FAST) for s in (own, own.healthy())},
 }
 

@@ -13,10 +13,9 @@ from closedloop.trajectories import Circle, Hold
 from plant.t200 import T200_16V
 from plant.vehicles import bluerov2_heavy
 
+ODIN = ["circle", "circle-healthy", "sinusoid", "sinusoid-healthy", "comparison"]
 EVERY = [
-    "circle",
-    "sinusoid",
-    "comparison",
+    *ODIN,
     "helix",
     "helix-healthy",
     "lawnmower",
@@ -30,11 +29,11 @@ EVERY = [
 
 def test_one_registry_lists_every_scenario_and_each_names_its_vehicle():
     assert scenarios.names() == EVERY
-    assert scenarios.names("odin") == ["circle", "sinusoid", "comparison"]
-    assert scenarios.names("bluerov2-heavy") == EVERY[3:]
+    assert scenarios.names("odin") == ODIN
+    assert scenarios.names("bluerov2-heavy") == EVERY[len(ODIN) :]
     for name in EVERY:
         case = scenarios.get(name)
-        assert case.vehicle == ("odin" if name in EVERY[:3] else "bluerov2-heavy")
+        assert case.vehicle == ("odin" if name in ODIN else "bluerov2-heavy")
         assert case.dofs == (3 if case.vehicle == "odin" else 6)
         assert len(case.initial_state) == 2 * case.dofs
 
@@ -80,3 +79,16 @@ def test_the_heavys_largest_pure_surge_force_and_speed_are_the_docstrings():
     speed = (-linear + math.sqrt(linear**2 + 4.0 * quadratic * surge)) / (2.0 * quadratic)
     assert speed == pytest.approx(0.91, abs=0.005)
     assert "129.7 N" in scenarios.__doc__ and "0.91 m/s" in scenarios.__doc__
+
+
+@pytest.mark.parametrize("name", ["circle", "sinusoid"])
+def test_odins_healthy_twins_are_the_faulted_scenarios_without_faults(name):
+    faulted, twin = scenarios.get(name), scenarios.get(f"{name}-healthy")
+    assert (twin.trajectory, twin.initial, twin.duration, twin.vehicle) == (
+        faulted.trajectory,
+        faulted.initial,
+        faulted.duration,
+        faulted.vehicle,
+    )
+    times = np.linspace(0.0, faulted.duration, 301)
+    assert np.all(twin.faults.at(times) == 1.0) and np.any(faulted.faults.at(times) < 1.0)
