@@ -24,6 +24,7 @@ another checkout (``tree`` first on ``PYTHONPATH``, a fresh interpreter each, in
     python -m benchmarks.closedloop_speed                       # Odin's and the Heavy's tables
     python -m benchmarks.closedloop_speed heavy                 # the 6-DOF one only
     python -m benchmarks.closedloop_speed conditions            # harbour + estimated vs ideal
+    python -m benchmarks.closedloop_speed knowledge             # ideal: estimated vs true weights
     python -m benchmarks.closedloop_speed against /work/main    # the ideal helix, this tree vs another
 """
 
@@ -171,6 +172,27 @@ def conditions_speed(
     return pd.DataFrame(rows).set_index("allocator")
 
 
+def knowledge_speed(
+    names: Sequence[str] = ("linf",), scenario: str = "helix", repeats: int = 2, duration: float | None = None
+) -> pd.DataFrame:
+    """Per allocator: CPU seconds (best of ``repeats``) of ``scenario`` under ideal conditions with the true
+    weights and with estimated ones (the fault estimator's cost, and the re-plans its estimates cause),
+    and their ratio; issue 15's target is at most 1.2."""
+    rows = []
+    for name in names:
+        cpu = {}
+        for knowledge in ("true", "estimated"):
+            best = float("inf")
+            for _ in range(repeats):
+                start = time.process_time()
+                simulate(scenario, allocator=name, fault_knowledge=knowledge, duration=duration)
+                best = min(best, time.process_time() - start)
+            cpu[knowledge] = best
+        rows.append({"allocator": name, "true_cpu_s": cpu["true"], "estimated_cpu_s": cpu["estimated"]})
+        rows[-1]["estimated_over_true"] = cpu["estimated"] / cpu["true"]
+    return pd.DataFrame(rows).set_index("allocator")
+
+
 #: What :func:`against` runs in each tree: the ideal 60 s helix through linf, printing its CPU seconds.
 _HELIX = (
     "import time; from closedloop import simulate; t = time.process_time(); "
@@ -215,3 +237,5 @@ if __name__ == "__main__":
             print(heavy_speed())
         if "conditions" in which:
             print(conditions_speed())
+        if "knowledge" in which:
+            print(knowledge_speed())

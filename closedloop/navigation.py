@@ -62,7 +62,7 @@ sensors in a constant 0.3 m/s current and the plant's drag as the model's (``tes
 the estimate is within 3 cm/s of the truth from 10 s on. Under ``harbour`` itself, whose drag is
 quadratic while the model's is linear, the filter finds the current that makes the linear model's drag
 right, U_ref (V_c / U_ref)^2 for a reference speed U_ref, about 0.2 m/s for the true 0.3 (our
-measurement: 0.15 m/s off at the end, seeds 0-2): the velocity over ground stays right, which is what the
+measurement: 0.11-0.14 m/s off at the end, seeds 0-4): the velocity over ground stays right, which is what the
 controller needs.
 
 Which record applies: ``navigation(..., tuning=...)``; by default the one of the vehicle with that many
