@@ -14,16 +14,23 @@ reported as unavailable instead of failing the run.
 each without and with the per-call rate-limit box, and ``ratio_vs_linf`` against the ``linf`` run
 without the box, measured in the same process. The target is ``linf`` under 2 s.
 
-``conditions_speed()`` measures what the realistic conditions cost on the Heavy: the same 60 s helix
-under ``ideal`` with the true weights, and under ``harbour`` (sensors and EKF, current, quadratic drag,
-the conditions' thrusters) with estimated faults, per allocator, in one process; the target is a
-harbour / ideal CPU ratio of at most 2. ``against(tree)`` times the ideal 60 s helix in this tree and in
-another checkout (``tree`` first on ``PYTHONPATH``, a fresh interpreter each, interleaved, best of
-``repeats``), for "no slower than main".
+``conditions_speed()`` measures what the realistic conditions cost on the Heavy: the same 60 s helix under
+``ideal`` with the true weights, and under ``harbour`` (sensors and EKF, current, quadratic drag, the
+conditions' thrusters) with estimated faults, per allocator, in one process; the target is a harbour /
+ideal CPU ratio of at most 2. Measured on 2 cores shared with many other jobs (load 15-19), one process
+per call: before this branch 3.07 (qp) and 4.86 (linf); with the compiled estimators' model
+(``closedloop.compiled``) 2.0 (qp) and 2.2 (linf) (best of 2), and with the numba-compiled filter
+arithmetic too 2.2 and 2.6 (one call each, the load as noisy as the difference): the target is not met.
+``knowledge_speed()`` times the ideal helix with estimated against true weights (issue 15's 1.2): 1.42 for
+``linf`` (one call, same load), the fault estimator and the allocator's re-plans on its changing
+estimates. ``against(tree)`` times the ideal 60 s helix in this tree and in another checkout (``tree``
+first on ``PYTHONPATH``, a fresh interpreter each, interleaved, best of ``repeats``), for "no slower than
+main".
 
     python -m benchmarks.closedloop_speed                       # Odin's and the Heavy's tables
     python -m benchmarks.closedloop_speed heavy                 # the 6-DOF one only
     python -m benchmarks.closedloop_speed conditions            # harbour + estimated vs ideal
+    python -m benchmarks.closedloop_speed knowledge             # ideal: estimated vs true weights
     python -m benchmarks.closedloop_speed against /work/main    # the ideal helix, this tree vs another
 """
 
@@ -171,6 +178,27 @@ def conditions_speed(
     return pd.DataFrame(rows).set_index("allocator")
 
 
+def knowledge_speed(
+    names: Sequence[str] = ("linf",), scenario: str = "helix", repeats: int = 2, duration: float | None = None
+) -> pd.DataFrame:
+    """Per allocator: CPU seconds (best of ``repeats``) of ``scenario`` under ideal conditions with the true
+    weights and with estimated ones (the fault estimator's cost, and the re-plans its estimates cause),
+    and their ratio; issue 15's target is at most 1.2."""
+    rows = []
+    for name in names:
+        cpu = {}
+        for knowledge in ("true", "estimated"):
+            best = float("inf")
+            for _ in range(repeats):
+                start = time.process_time()
+                simulate(scenario, allocator=name, fault_knowledge=knowledge, duration=duration)
+                best = min(best, time.process_time() - start)
+            cpu[knowledge] = best
+        rows.append({"allocator": name, "true_cpu_s": cpu["true"], "estimated_cpu_s": cpu["estimated"]})
+        rows[-1]["estimated_over_true"] = cpu["estimated"] / cpu["true"]
+    return pd.DataFrame(rows).set_index("allocator")
+
+
 #: What :func:`against` runs in each tree: the ideal 60 s helix through linf, printing its CPU seconds.
 _HELIX = (
     "import time; from closedloop import simulate; t = time.process_time(); "
@@ -215,3 +243,5 @@ if __name__ == "__main__":
             print(heavy_speed())
         if "conditions" in which:
             print(conditions_speed())
+        if "knowledge" in which:
+            print(knowledge_speed())
