@@ -108,8 +108,6 @@ class PseudoInversePlan(Plan):
         linear.setflags(write=False)
         self.map = linear
         self._inside = (self.lower - ROUND_OFF, self.upper + ROUND_OFF)  # the static band, for one call
-        if self.base == "pinv":  # it ignores the weights, so it cannot know about their rank loss
-            object.__setattr__(self, "rank_deficient", False)
 
     def raw_thrust(self, demand: np.ndarray) -> np.ndarray:
         """The pseudo-inverse solution before saturation (e.g. Table 1's T_4 = -1.12)."""
@@ -168,6 +166,11 @@ class PseudoInverse(Allocator):
         self.base: Base = base
         self.saturation: Saturation = saturation
         super().__init__(effectiveness, bounds=bounds, tolerance=tolerance)
+
+    def loses_rank(self, alive: np.ndarray) -> bool:
+        """``pinv`` ignores the weights, so it cannot know about their rank loss (False); the other bases
+        weight B and lose its rank with the dead columns (:meth:`Allocator.loses_rank`)."""
+        return False if self.base == "pinv" else super().loses_rank(alive)
 
     def default_method(self) -> str:
         """The registry name of these options: ``pinv``, ``wpinv``, ``wpinv-eq17``, ``inverse``, ``scale``."""

@@ -955,7 +955,8 @@ def reproduce(
         lab_tank_thrusts=tank,
         progress=progress,
     )
-    files += [*sorted((out / "claims" / "runs").glob("*.json")), out / "claims" / "claims.csv"]
+    # each run record and its checksum (benchmarks.atomic)
+    files += [*sorted((out / "claims" / "runs").glob("*.json*")), out / "claims" / "claims.csv"]
     heavy = reproduce_section(out / "bluerov2-heavy", jobs=jobs, duration=duration, progress=progress)
     files += heavy.files
     grid = (

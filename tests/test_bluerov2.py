@@ -43,7 +43,7 @@ def test_a_healthy_twin_runs_cascaded_and_pid():
 @pytest.mark.parametrize(
     ("kwargs", "error", "message"),
     [
-        ({"scenario": "spiral"}, KeyError, "valid names: circle, sinusoid, comparison, helix"),
+        ({"scenario": "spiral"}, KeyError, "valid names: circle, circle-healthy, sinusoid"),
         ({"scenario": "helix", "controller": "adaptive"}, ValueError, "unknown controller 'adaptive'"),
         ({"scenario": "helix", "allocator": "magic"}, allocators.UnknownAllocatorError, "'magic'"),
         ({"scenario": "helix", "duration": 0.0}, ValueError, "duration must be positive"),

@@ -64,7 +64,7 @@ def test_with_no_thruster_left_linf_commands_nothing_and_says_why():
 @pytest.mark.parametrize(
     ("arguments", "error", "words"),
     [
-        ({"scenario": "square"}, KeyError, "valid names: circle, sinusoid, comparison"),
+        ({"scenario": "square"}, KeyError, "valid names: circle, circle-healthy, sinusoid"),
         ({"allocator": "foo"}, UnknownAllocatorError, "valid names: pinv"),
         ({"controller": "lqr"}, KeyError, "valid names: cascaded"),
         ({"dt": 0.0}, ValueError, "dt must be positive"),
