@@ -236,10 +236,27 @@ def slice_boundaries(
     return curves
 
 
-def figure(vehicle: str | FirmwareLayout, mixers: tuple[str, ...] = MIXERS) -> Figure:
-    """Slices of the attainable set (grey) with each mixer's reachable set overlaid (matplotlib Figure).
+def attainable_turns(spec: FirmwareLayout, mixer: str, count: int = 20_000, seed: int = 0) -> np.ndarray:
+    """The turn [deg] of each attainable demand of :func:`draw_demands` (``count``, ``seed``) under
+    ``mixer``: 0 where it is met (within MET_TOL), else the angle between achieved and demanded."""
+    gauge = allocators.attainable(spec.effectiveness, bounds=spec.bounds)
+    demands = draw_demands(gauge, count, seed)
+    demands = demands[np.asarray(gauge.gauge(demands), dtype=float) <= 1.0]
+    achieved = spec.create(mixer).allocate_many(demands).achieved
+    missed = np.abs(achieved - demands).max(axis=1) > MET_TOL
+    return np.where(missed, angles(achieved, demands), 0.0)
 
-    6-DOF layouts are cut along :data:`SLICES_6DOF`; others along their first axis pairs.
+
+def figure(
+    vehicle: str | FirmwareLayout, mixers: tuple[str, ...] = MIXERS, count: int = 20_000, seed: int = 0
+) -> Figure:
+    """Slices of the attainable set (grey) with each mixer's reachable set overlaid, and a last panel with
+    the share of attainable demands each mixer turns by at most a given angle (matplotlib Figure).
+
+    6-DOF layouts are cut along :data:`SLICES_6DOF`; others along their first axis pairs. A mixer can
+    reach all of every two-axis slice and still lose demands that mix three or more axes (on ArduSub's
+    vectored-6DOF frame every mixer covers each of the 15 axis-pair slices, yet meets 82 % of the
+    attainable demands): the last panel, over :func:`draw_demands` (``count``, ``seed``), shows those.
     """
     from matplotlib.figure import Figure
 
@@ -250,8 +267,9 @@ def figure(vehicle: str | FirmwareLayout, mixers: tuple[str, ...] = MIXERS) -> F
     pairs = [p for p in SLICES_6DOF if set(p) <= set(axes)] or [(axes[0], axes[j]) for j in (1, 2)][
         : len(axes) - 1
     ]
-    fig = Figure(figsize=(4.2 * len(pairs), 4.2), layout="constrained")
-    for panel, (first, second) in zip(fig.subplots(1, len(pairs), squeeze=False)[0], pairs, strict=True):
+    fig = Figure(figsize=(4.2 * (len(pairs) + 1), 4.2), layout="constrained")
+    *slices, turns = fig.subplots(1, len(pairs) + 1, squeeze=False)[0]
+    for panel, (first, second) in zip(slices, pairs, strict=True):
         curves = slice_boundaries(spec, (axes.index(first), axes.index(second)), mixers)
         attainable = curves.pop("attainable")
         panel.fill(*attainable.T, color="0.85", label="attainable (exact)")
@@ -259,6 +277,31 @@ def figure(vehicle: str | FirmwareLayout, mixers: tuple[str, ...] = MIXERS) -> F
             panel.plot(*curve.T, color=style(name, spare).colour, lw=1.2, label=name)
         panel.set(xlabel=f"{first} (normalised)", ylabel=f"{second} (normalised)", aspect="equal")
         panel.set_title(f"{first}-{second} slice", fontsize=10)
-    fig.axes[0].legend(fontsize=7, loc="lower left")
-    fig.suptitle(f"{spec.name}: reachable sets at 3x the boundary, projected on each slice", fontsize=10)
+    slices[0].legend(fontsize=7, loc="lower left")
+    lowest, widest = 1.0, 1.0
+    for spare, name in enumerate(mixers):
+        turn = np.sort(attainable_turns(spec, name, count, seed))
+        share = np.arange(1, turn.size + 1) / max(turn.size, 1)
+        lowest, widest = min(lowest, float(np.mean(turn == 0.0))), max(widest, float(turn.max(initial=0)))
+        turns.step(
+            np.r_[0.0, turn],
+            np.r_[0.0, share],
+            where="post",
+            color=style(name, spare).colour,
+            lw=1.2,
+            label=name,
+        )
+    turns.set(  # the met share sits at 0 degrees; an exact method is the vertical line there
+        xlabel="turn of the delivered force [deg]",
+        ylabel="share of attainable demands",
+        xlim=(-0.02 * widest, 1.05 * widest),
+        ylim=(max(0.0, lowest - 0.05), 1.01),
+    )
+    turns.set_title("attainable demands turned by at most", fontsize=10)
+    turns.legend(fontsize=7, loc="lower right")
+    fig.suptitle(
+        f"{spec.name}: reachable sets at 3x the boundary, projected on each slice; "
+        f"turns of {count} random demands (seed {seed})",
+        fontsize=10,
+    )
     return fig

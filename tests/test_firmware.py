@@ -167,11 +167,30 @@ def test_scores_of_a_hand_made_answer():
     assert scores["delivered"] == pytest.approx(0.75)  # median of 1 and 2 / 4
 
 
-def test_figure_draws_one_slice_per_axis_pair():
-    fig = firmware.figure("ardusub-simplerov", mixers=("ardusub", "linf"))
-    assert [axes.get_title() for axes in fig.axes] == ["X-Y slice", "X-Z slice", "Z-N slice"]
+def test_figure_draws_one_slice_per_axis_pair_and_the_turns():
+    fig = firmware.figure("ardusub-simplerov", mixers=("ardusub", "linf"), count=2000)
+    titles = [axes.get_title() for axes in fig.axes]
+    assert titles == ["X-Y slice", "X-Z slice", "Z-N slice", "attainable demands turned by at most"]
     labels = {line.get_label() for line in fig.axes[0].lines}
     assert {"ardusub", "linf"} <= labels
+    turns = {line.get_label(): line for line in fig.axes[-1].lines}
+    # exact: every attainable demand met, none turned, so its curve reaches 1 at 0 degrees
+    assert max(turns["linf"].get_xdata()) == 0.0 and turns["linf"].get_ydata()[-1] == pytest.approx(1.0)
+
+
+def test_a_mixer_that_reaches_every_axis_pair_slice_still_turns_mixed_demands():
+    # ArduSub's vectored-6DOF frame: each mixer's projected reach covers all 15 axis-pair slices (area
+    # within 0.2 % of the exact slice's) while compare() finds only 82 % of attainable demands met
+    spec = firmware.layout("ardusub-vectored-6dof")
+    exact = firmware.slice_boundaries(spec, (0, 3), ("ardusub",), points=181)
+
+    def area(curve: np.ndarray) -> float:
+        x, y = curve.T
+        return 0.5 * abs(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1)))
+
+    assert area(exact["ardusub"]) == pytest.approx(area(exact["attainable"]), rel=2e-3)
+    turns = firmware.attainable_turns(spec, "ardusub", count=4000)
+    assert 0.7 < np.mean(turns == 0.0) < 0.9 and turns.max() > 1.0
 
 
 @pytest.mark.parametrize("name", ["px4", "ardusub"])
