@@ -17,15 +17,11 @@ without the box, measured in the same process. The target is ``linf`` under 2 s.
 ``conditions_speed()`` measures what the realistic conditions cost on the Heavy: the same 60 s helix under
 ``ideal`` with the true weights, and under ``harbour`` (sensors and EKF, current, quadratic drag, the
 conditions' thrusters) with estimated faults, per allocator, in one process; the target is a harbour /
-ideal CPU ratio of at most 2. Measured on 2 cores shared with many other jobs (load 15-19), one process
-per call: before this branch 3.07 (qp) and 4.86 (linf); with the compiled estimators' model
-(``closedloop.compiled``) 2.0 (qp) and 2.2 (linf) (best of 2), and with the numba-compiled filter
-arithmetic too 2.2 and 2.6 (one call each, the load as noisy as the difference): the target is not met.
-``knowledge_speed()`` times the ideal helix with estimated against true weights (issue 15's 1.2): 1.42 for
-``linf`` (one call, same load), the fault estimator and the allocator's re-plans on its changing
+ideal CPU ratio of at most 2. ``knowledge_speed()`` times the ideal helix with estimated against true
+weights (issue 15's target 1.2): the fault estimator and the allocator's re-plans on its changing
 estimates. ``against(tree)`` times the ideal 60 s helix in this tree and in another checkout (``tree``
-first on ``PYTHONPATH``, a fresh interpreter each, interleaved, best of ``repeats``), for "no slower than
-main".
+first on ``PYTHONPATH``, a fresh interpreter each, interleaved, best of ``repeats``), for "no slower
+than main".
 
     python -m benchmarks.closedloop_speed                       # Odin's and the Heavy's tables
     python -m benchmarks.closedloop_speed heavy                 # the 6-DOF one only

@@ -20,6 +20,7 @@ and :meth:`~plant.vehicles.Vehicle.jacobian`.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from functools import cached_property
 from typing import Any
 
@@ -31,6 +32,9 @@ from plant.integrators import rk4_step
 from plant.optional import casadi
 from plant.rigid_body import RigidBodyParameters, check_pitch, fossen_6dof
 from plant.vehicles import Vehicle
+
+#: Water without current, external force or quadratic damping (the observer's model).
+STILL_WATER = Water()
 
 
 class _InPlace:
@@ -72,12 +76,20 @@ class CompiledModel:
         ``closedloop.navigation``); the Jacobian then has the current's two columns too. Compiled for
         6 DOF; Odin's relative-velocity model (``plant.environment.rhs_in_water``) is numpy only, so
         for it the numpy fallback is used, with a central-difference Jacobian.
+    water : Water
+        With ``current``: the rest of the water (external force, damping shape) the model moves in; its
+        own ``current`` is ignored (the state's last two entries are the current). The plant steps
+        through this (:class:`closedloop.real_plant.ConditionedPlant`), the observer with still water's
+        defaults.
     """
 
-    def __init__(self, vehicle: Vehicle, dt: float, *, current: bool = False) -> None:
+    def __init__(
+        self, vehicle: Vehicle, dt: float, *, current: bool = False, water: Water = STILL_WATER
+    ) -> None:
         self.vehicle = vehicle
         self.dt = float(dt)
         self.current = current
+        self.water = water
         self._pitch = vehicle.dofs == 6
 
     @cached_property
@@ -98,7 +110,7 @@ class CompiledModel:
         if self.current:
             parameters = vehicle.parameters
             assert isinstance(parameters, RigidBodyParameters)  # compiled only in 6 DOF (see compiled)
-            water: Any = Water(current=(model[n], model[n + 1]))  # SX entries: the equations are generic
+            water: Any = replace(self.water, current=(model[n], model[n + 1]))  # SX: generic equations
 
             def in_current(state: Any, force: Any) -> Any:
                 return ca.vertcat(
@@ -130,7 +142,7 @@ class CompiledModel:
         n = 2 * self.vehicle.dofs
         if not self.current:
             return self.vehicle.rhs(model, tau)
-        water = Water(current=(float(model[n]), float(model[n + 1])))
+        water = replace(self.water, current=(float(model[n]), float(model[n + 1])))
         return self.vehicle.rhs(model[:n], tau, water)
 
     @cached_property

@@ -8,9 +8,11 @@ Per step, with the command T_c held over [t_k, t_k + dt):
    thrust is the motors' value at t_k + dt times the TRUE weights. Without any dynamics it is
    w_true T_c, exactly;
 2. the vehicle moves under tau = force_scale B_bar delivered: :meth:`plant.vehicles.Vehicle.stepper`
-   (RK4 or CasADi) in still water, else :meth:`~plant.vehicles.Vehicle.step_in_water` (RK4 only) with
+   (RK4 or CasADi) in still water, else RK4 of :meth:`plant.vehicles.Vehicle.rhs` in the water with
    the current held over the step (the relative-velocity model of ``plant.environment`` on Odin,
-   ``plant.rigid_body.fossen_6dof`` in 6 DOF), after which the current advances one Gauss-Markov step.
+   ``plant.rigid_body.fossen_6dof`` in 6 DOF, compiled by :class:`closedloop.compiled.CompiledModel`
+   where CasADi is installed: the same equations to rounding), after which the current advances one
+   Gauss-Markov step.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from closedloop.compiled import CompiledModel
 from closedloop.conditions import Conditions
 from plant.environment import GaussMarkovCurrent, Water
 from plant.integrators import Method
@@ -74,6 +77,14 @@ class ConditionedPlant:
         self.has_thruster_dynamics = has_dynamics(self.thrusters)
         self._lower, self._upper = vehicle.bounds
         self._step = vehicle.stepper(dt, method)
+        # in water: RK4 of the relative-velocity model with the current held over the step, compiled
+        # (closedloop.compiled; equal to Vehicle.step_in_water to rounding) where CasADi is installed
+        self._in_water = CompiledModel(
+            vehicle,
+            dt,
+            current=True,
+            water=Water(external_force=conditions.external_force, quadratic=conditions.quadratic_damping),
+        )
         self._motors = np.zeros(vehicle.thruster_count)
         self._current = GaussMarkovCurrent(
             conditions.current, conditions.current_std, conditions.current_time_constant, dt, rng
@@ -102,11 +113,6 @@ class ConditionedPlant:
         tau = self.vehicle.force(delivered)
         if not self.conditions.has_water:
             return self._step(state, tau), delivered
-        water = Water(
-            current=tuple(self._current.value.tolist()),
-            external_force=self.conditions.external_force,
-            quadratic=self.conditions.quadratic_damping,
-        )
-        following = self.vehicle.step_in_water(state, tau, water, self.dt)
+        following = self._in_water.step(np.concatenate([state, self._current.value]), tau)
         self._current.advance()
         return following, delivered

@@ -7,6 +7,7 @@ import pytest
 
 from closedloop.compiled import CompiledModel
 from plant import vehicles
+from plant.environment import Water
 from plant.integrators import rk4_step
 from plant.rigid_body import PitchSingularityError
 
@@ -29,6 +30,26 @@ def test_compiled_rhs_step_and_jacobian_equal_the_vehicles_numpy_model(name: str
         following = rk4_step(lambda x, tau=tau: vehicle.rhs(x, tau), state, 0.01)
         np.testing.assert_allclose(model.step(state, tau), following, rtol=1e-13, atol=1e-14)
         np.testing.assert_allclose(model.jacobian(state, tau), vehicle.jacobian(state, tau), atol=1e-10)
+
+
+@pytest.mark.parametrize("name", ["odin", "bluerov2-heavy"])
+def test_the_plants_step_in_water_equals_the_vehicles_numpy_step_in_water(name: str) -> None:
+    # what ConditionedPlant steps through: current from the state, external force and quadratic drag
+    # from the water it was built with (Odin: the numpy fallback, the same numbers exactly)
+    vehicle = vehicles.get(name)
+    still = Water(external_force=(3.0, -2.0, 0.5), quadratic=0.7)
+    model = CompiledModel(vehicle, 0.01, current=True, water=still)
+    assert model.compiled == (vehicle.dofs == 6)
+    rng = np.random.default_rng(5)
+    for state, tau in zip(*_states(vehicle, 20), strict=True):
+        current = rng.uniform(-0.4, 0.4, 2)
+        water = Water(
+            current=(float(current[0]), float(current[1])), external_force=(3.0, -2.0, 0.5), quadratic=0.7
+        )
+        expected = vehicle.step_in_water(state, tau, water, 0.01)
+        np.testing.assert_allclose(
+            model.step(np.concatenate([state, current]), tau), expected, rtol=1e-12, atol=1e-13
+        )
 
 
 def test_compiled_outputs_are_fresh_arrays_not_views_of_the_buffer() -> None:
