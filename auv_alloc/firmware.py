@@ -219,15 +219,17 @@ def slice_boundaries(
     mixers: tuple[str, ...],
     points: int = 361,
     reach: float = 3.0,
+    gauge: allocators.Attainable | None = None,
 ) -> dict[str, np.ndarray]:
     """Per curve, (points, 2) coordinates in the plane of rows ``plane``: ``attainable`` is the slice's
     boundary (d / t*(d) for unit d in the plane); each mixer's is its achieved force, projected on the
-    plane, for demands ``reach`` times beyond that boundary (where it saturates: its reachable set)."""
+    plane, for demands ``reach`` times beyond that boundary (where it saturates: its reachable set).
+    ``gauge`` is ``spec``'s attainable set when the caller has built it already."""
     k = spec.effectiveness.shape[0]
     theta = np.linspace(0.0, 2.0 * np.pi, points)
     directions = np.zeros((points, k))
     directions[:, plane[0]], directions[:, plane[1]] = np.cos(theta), np.sin(theta)
-    gauge = allocators.attainable(spec.effectiveness, bounds=spec.bounds)
+    gauge = gauge or allocators.attainable(spec.effectiveness, bounds=spec.bounds)
     boundary = directions / np.asarray(gauge.gauge(directions), dtype=float)[:, None]
     curves = {"attainable": boundary[:, list(plane)]}
     for name in mixers:
@@ -236,12 +238,15 @@ def slice_boundaries(
     return curves
 
 
-def attainable_turns(spec: FirmwareLayout, mixer: str, count: int = 20_000, seed: int = 0) -> np.ndarray:
-    """The turn [deg] of each attainable demand of :func:`draw_demands` (``count``, ``seed``) under
-    ``mixer``: 0 where it is met (within MET_TOL), else the angle between achieved and demanded."""
-    gauge = allocators.attainable(spec.effectiveness, bounds=spec.bounds)
+def attainable_demands(gauge: allocators.Attainable, count: int = 20_000, seed: int = 0) -> np.ndarray:
+    """The demands of :func:`draw_demands` (``count``, ``seed``) that are attainable (t* <= 1)."""
     demands = draw_demands(gauge, count, seed)
-    demands = demands[np.asarray(gauge.gauge(demands), dtype=float) <= 1.0]
+    return demands[np.asarray(gauge.gauge(demands), dtype=float) <= 1.0]
+
+
+def attainable_turns(spec: FirmwareLayout, mixer: str, demands: np.ndarray) -> np.ndarray:
+    """The turn [deg] of each of the attainable ``demands`` (:func:`attainable_demands`) under ``mixer``:
+    0 where it is met (within MET_TOL), else the angle between achieved and demanded."""
     achieved = spec.create(mixer).allocate_many(demands).achieved
     missed = np.abs(achieved - demands).max(axis=1) > MET_TOL
     return np.where(missed, angles(achieved, demands), 0.0)
@@ -267,10 +272,11 @@ def figure(
     pairs = [p for p in SLICES_6DOF if set(p) <= set(axes)] or [(axes[0], axes[j]) for j in (1, 2)][
         : len(axes) - 1
     ]
+    gauge = allocators.attainable(spec.effectiveness, bounds=spec.bounds)
     fig = Figure(figsize=(4.2 * (len(pairs) + 1), 4.2), layout="constrained")
     *slices, turns = fig.subplots(1, len(pairs) + 1, squeeze=False)[0]
     for panel, (first, second) in zip(slices, pairs, strict=True):
-        curves = slice_boundaries(spec, (axes.index(first), axes.index(second)), mixers)
+        curves = slice_boundaries(spec, (axes.index(first), axes.index(second)), mixers, gauge=gauge)
         attainable = curves.pop("attainable")
         panel.fill(*attainable.T, color="0.85", label="attainable (exact)")
         for spare, (name, curve) in enumerate(curves.items()):
@@ -279,8 +285,9 @@ def figure(
         panel.set_title(f"{first}-{second} slice", fontsize=10)
     slices[0].legend(fontsize=7, loc="lower left")
     lowest, widest = 1.0, 1.0
+    demands = attainable_demands(gauge, count, seed)
     for spare, name in enumerate(mixers):
-        turn = np.sort(attainable_turns(spec, name, count, seed))
+        turn = np.sort(attainable_turns(spec, name, demands))
         share = np.arange(1, turn.size + 1) / max(turn.size, 1)
         lowest, widest = min(lowest, float(np.mean(turn == 0.0))), max(widest, float(turn.max(initial=0)))
         turns.step(

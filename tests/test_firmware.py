@@ -189,7 +189,8 @@ def test_a_mixer_that_reaches_every_axis_pair_slice_still_turns_mixed_demands():
         return 0.5 * abs(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1)))
 
     assert area(exact["ardusub"]) == pytest.approx(area(exact["attainable"]), rel=2e-3)
-    turns = firmware.attainable_turns(spec, "ardusub", count=4000)
+    gauge = allocators.attainable(spec.effectiveness, bounds=spec.bounds)
+    turns = firmware.attainable_turns(spec, "ardusub", firmware.attainable_demands(gauge, count=4000))
     assert 0.7 < np.mean(turns == 0.0) < 0.9 and turns.max() > 1.0
 
 
