@@ -546,11 +546,11 @@ def write_campaign(campaign: Campaign, directory: str | Path, *, draw: bool = Tr
     out = Path(directory)
     results = campaign.results
     if is_heavy(results):
-        written = [out / "results.csv", out / "summary.csv", out / "summary.md"]
-        results.drop(columns=["detections"]).to_csv(written[0], index=False)
-        heavy_summary(results).to_csv(written[1], index=False)
-        written[2].write_text(heavy_markdown(results))
-        return written
+        return [
+            atomic.write_csv(results.drop(columns=["detections"]), out / "results.csv"),
+            atomic.write_csv(heavy_summary(results), out / "summary.csv"),
+            atomic.write_text(out / "summary.md", heavy_markdown(results)),
+        ]
     table = ratios(results)
     tables = {
         "results.csv": results.drop(columns=["detections"]),
