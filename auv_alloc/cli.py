@@ -508,18 +508,54 @@ def _bench_arguments(parser: argparse.ArgumentParser) -> None:
         "--scheduler", metavar="ADDR", help="Dask distributed scheduler, e.g. tcp://host:8786 (extra: [dask])"
     )
     parser.add_argument("--resume", action="store_true", help="reuse the chunks already in DIR")
+    parser.add_argument(
+        "--all-cases",
+        action="store_true",
+        help="on your layouts the full case set, Odin's recipe with its 3^k demand grid (9984 cases on a "
+        "6 x 8; with every allocator, QPSO makes that about an hour on 2 busy cores)",
+    )
     parser.add_argument("--no-plots", dest="plots", action="store_false", help="skip the figures")
     parser.add_argument("--out", metavar="DIR", required=True, help="results directory")
     parser.epilog = (
-        f"--effectiveness FILE ...: extra layouts next to Odin's, each {EFFECTIVENESS_FORMAT}. "
-        f"--vehicle NAME|FILE ...: extra layouts with their own bounds, each {VEHICLE_FORMAT}. "
-        "The reported wall time counts building the cases and allocating them."
+        f"--effectiveness FILE ...: layouts of your own, each {EFFECTIVENESS_FORMAT}. "
+        f"--vehicle NAME|FILE ...: layouts with their own bounds, each {VEHICLE_FORMAT}. "
+        "Without either, Odin's cases; with them, only theirs (name --vehicle odin to add Odin's). "
+        f"Your layouts get {OWN_CASES_TEXT} (--all-cases: the full set; --cases selects from the full "
+        f"set). {QPSO_BUDGET}. The reported wall time counts building the cases and allocating them."
     )
 
 
-def available(names: Sequence[str]) -> tuple[list[str], list[str]]:
-    """(the allocators of ``names`` that can be built here, one note per allocator whose optional
-    backend is missing)."""
+#: The cases of a layout of your own, unless ``--all-cases`` or ``--cases``: the fault patterns of
+#: ``benchmarks.cases`` (healthy, each thruster dead, 4 random partial faults), each with these demands.
+#: A choice: the 3^k grid of Odin's recipe is 728 demands per fault on 6 DOFs, and QPSO (``qpso`` and
+#: ``hybrid``, tens of ms a call on 8 thrusters) makes that set take an hour; these take a minute.
+OWN_CASES: dict[str, int] = {"random_demands": 10, "boundary": 5}
+#: The demand kinds of :data:`OWN_CASES` (the grid left out).
+OWN_KINDS: tuple[str, ...] = ("random", "boundary", "beyond")
+OWN_CASES_TEXT = (
+    "per fault pattern (healthy, each thruster dead, 4 random partial faults) 10 random demands, 5 on the "
+    "boundary of the attainable set and 5 beyond it, no grid"
+)
+#: What the QPSO-based allocators spend per call, said in ``bench --help`` and on stderr.
+QPSO_BUDGET = (
+    "qpso and hybrid search with QPSO, 30 particles x 100 iterations per call (their defaults): on 8 "
+    "thrusters most of the run's time"
+)
+
+
+def own_cases(layouts: Sequence[Layout], seed: int) -> Any:
+    """The :data:`OWN_CASES` set of ``layouts``, its progress bar on stderr."""
+    from benchmarks.cases import build_cases
+
+    patterns = [f"{layout.name}/*/{kind}-*" for layout in layouts for kind in OWN_KINDS]
+    return build_cases(layouts, seed=seed, patterns=patterns, progress=True, **OWN_CASES)
+
+
+def available(names: Sequence[str], layouts: Sequence[Layout] = ()) -> tuple[list[str], list[str]]:
+    """(the allocators of ``names`` that can be built here, one note per allocator left out): an
+    allocator whose optional backend is missing, or that cannot be built on any of ``layouts`` (e.g.
+    ``qpso-1d`` on a layout whose null space is not one-dimensional), is left out with a note saying why.
+    """
     import allocators
 
     usable, notes = [], []
@@ -528,6 +564,16 @@ def available(names: Sequence[str]) -> tuple[list[str], list[str]]:
             allocators.create(name)
         except ImportError as exc:
             notes.append(f"skipping {name}: {' '.join(str(exc).split())}")
+            continue
+        reasons = []
+        for layout in layouts:
+            bounds = {} if layout.bounds is None else {"bounds": layout.bounds}
+            try:
+                allocators.create(name, layout.effectiveness, **bounds)
+            except ValueError as exc:
+                reasons.append(f"on {layout.name}: {' '.join(str(exc).split())}")
+        if layouts and len(reasons) == len(layouts):
+            notes.append(f"skipping {name}: cannot be built {'; '.join(reasons)}")
         else:
             usable.append(name)
     return usable, notes
@@ -540,31 +586,45 @@ def bench(args: argparse.Namespace) -> int:
 
     import allocators
     from benchmarks import files, runner, summary
-    from benchmarks.cases import ODIN, Layout, build_cases
+    from benchmarks.cases import ODIN, CaseSet, Layout, build_cases
     from benchmarks.markdown import markdown_table, with_units
 
     names = args.allocators or allocators.names()
     check_names(names)
-    names, notes = available(names)
+    layouts = [load_layout(path) for path in args.effectiveness]
+    if args.bounds is not None:
+        layouts = [Layout(x.name, x.effectiveness, checked_bounds(args.bounds, x.thrusters)) for x in layouts]
+    axes: dict[str, tuple[str, ...]] = {}
+    with_odin = not layouts and not args.vehicle
+    for text in args.vehicle:
+        vehicle = load_vehicle(text)
+        if vehicle.name == ODIN.name:  # Odin's own cases, Odin's recipe
+            with_odin = True
+            continue
+        bounds = (tuple(vehicle.bounds[0].tolist()), tuple(vehicle.bounds[1].tolist()))
+        layouts.append(Layout(vehicle.name, vehicle.effectiveness, bounds))
+        axes[vehicle.name] = vehicle.axes
+    names, notes = available(names, [*([ODIN] if with_odin else []), *layouts])
     for note in notes:
         print(f"auv-alloc bench: {note}", file=sys.stderr)
     if not names:
         raise UsageError("no allocator of --allocators can run here (see the notes above)")
-    layouts = [load_layout(path) for path in args.effectiveness]
-    if args.bounds is not None:
-        layouts = [Layout(x.name, x.effectiveness, checked_bounds(args.bounds, x.thrusters)) for x in layouts]
-    for text in args.vehicle:
-        vehicle = load_vehicle(text)
-        if vehicle.name != ODIN.name:  # Odin's cases are always there
-            bounds = (tuple(vehicle.bounds[0].tolist()), tuple(vehicle.bounds[1].tolist()))
-            layouts.append(Layout(vehicle.name, vehicle.effectiveness, bounds))
     if args.scheduler is not None:
         runner.require_dask()
     if args.plots:
         from benchmarks import plots  # noqa: F401  (without matplotlib: the install hint, before any work)
     out = output_directory(args.out)
+    if layouts and {"qpso", "hybrid"} & set(names):
+        print(f"auv-alloc bench: {QPSO_BUDGET}", file=sys.stderr)
     start = time.perf_counter()
-    cases = build_cases((ODIN, *layouts), seed=args.seed, patterns=args.cases, progress=True)
+    if args.cases or args.all_cases or not layouts:
+        everyone = (ODIN, *layouts) if with_odin else tuple(layouts)
+        cases = build_cases(everyone, seed=args.seed, patterns=args.cases, progress=True)
+    else:
+        cases = own_cases(layouts, args.seed)
+        if with_odin:
+            odin = build_cases((ODIN,), seed=args.seed, progress=True)
+            cases = CaseSet((ODIN, *cases.layouts), odin.cases + cases.cases)
     sweep = runner.run(
         cases, names, jobs=args.jobs, scheduler=args.scheduler, results_dir=out, resume=args.resume
     )
@@ -572,11 +632,39 @@ def bench(args: argparse.Namespace) -> int:
     print(markdown_table(with_units(summary.summarise(sweep.results))))
     for path in files.write_benchmark(sweep.results, out, draw=args.plots):
         print(f"wrote {path}")
+    if args.plots:
+        for path in layout_figures(sweep.results, layouts, axes, out / "plots"):
+            print(f"wrote {path}")
     print(
         f"{len(sweep.results)} rows, {len(sweep.computed)} chunks computed, {len(sweep.reused)} reused, "
         f"wall time {wall:.1f} s (building the cases and allocating them); results in {out}"
     )
     return 0
+
+
+def layout_figures(
+    results: Any, layouts: Sequence[Layout], axes: dict[str, tuple[str, ...]], folder: Path
+) -> list[Path]:
+    """``benchmarks.plots.plot_all`` for each of your layouts that has rows, into ``folder/<name>/``:
+    its runtime, error against runtime and the attainable slice through its first two DOFs (named from
+    the vehicle's ``axes``, else tau_1, tau_2), healthy, under its bounds."""
+    from benchmarks import plots
+
+    written: list[Path] = []
+    for layout in layouts:
+        rows = results[results["layout"] == layout.name]
+        if not len(rows):
+            continue
+        names = axes.get(layout.name) or tuple(f"{j + 1}" for j in range(layout.dofs))
+        written += plots.plot_all(
+            rows,
+            folder / layout.name,
+            slice_weights=(1.0,) * layout.thrusters,
+            effectiveness=layout.effectiveness,
+            bounds=layout.bounds,
+            labels=[f"tau_{name}" for name in names],
+        )
+    return written
 
 
 # -- simulate ----------------------------------------------------------------------------------------------
@@ -720,6 +808,12 @@ def _reproduce_arguments(parser: argparse.ArgumentParser) -> None:
         help="also the BlueROV2 Heavy's 5-seed campaign (720 runs: hours; resumed from "
         "DIR/campaign-heavy/runs; with --quick its 36-run smoke test)",
     )
+    parser.add_argument(
+        "--no-plots",
+        dest="plots",
+        action="store_false",
+        help="every file but the figures (no PNG; matplotlib is not needed)",
+    )
 
 
 @subcommand(
@@ -730,6 +824,8 @@ def _reproduce_arguments(parser: argparse.ArgumentParser) -> None:
 def reproduce(args: argparse.Namespace) -> int:
     """Everything :func:`auv_alloc.experiments.reproduce` writes, listed, ``index.md`` last."""
     out = output_directory(args.out)  # before the heavy imports: a bad --out fails at once
+    if args.plots:
+        from closedloop import plots  # noqa: F401  (without matplotlib: the install hint, before any work)
     from auv_alloc import experiments
 
     result = experiments.reproduce(
@@ -739,6 +835,7 @@ def reproduce(args: argparse.Namespace) -> int:
         case_patterns=QUICK_CASES if args.quick else None,
         progress=True,
         campaign=args.campaign,
+        draw=args.plots,
     )
     for path in result.files:
         print(f"wrote {path}")

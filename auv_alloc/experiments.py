@@ -666,16 +666,10 @@ def index_markdown(
         f'> "{TABLES_CLAIM}" (Sec. 4.3)',
         "",
     ]
-    from closedloop import plots as figures
-
     for scenario, scenario_runs in runs.items():
         produced = {path.name: path for path in files if path.parent.name == scenario}
         lines += [f"## {SECTIONS[scenario]}", "", scenarios.get(scenario).description + ".", ""]
-        lines += [
-            image(produced[figure.file])
-            for figure in figures.PAPER_FIGURES[scenario]
-            if figure.file in produced
-        ]
+        lines += [image(path) for path in produced.values() if path.suffix == ".png"]  # in figure order
         lines += ["", "What the paper says:", ""]
         for where, quote in CLAIMS[scenario]:
             lines += [f'> "{quote}" ({where})', ""]
@@ -747,10 +741,11 @@ def reproduce_section(
     jobs: int | None = None,
     duration: float | None = None,
     progress: bool = False,
+    draw: bool = True,
 ) -> Section:
     """The study in ``directory``: ``study.csv`` / ``.md``, ``healthy.csv`` / ``.md``, per scenario
-    ``metrics.csv`` and the figures of :data:`FIGURE_LABELS` (no time series: 9 MB a run; ``auv-alloc
-    simulate`` writes them). ``duration`` shortens every run."""
+    ``metrics.csv`` and, with ``draw``, the figures of :data:`FIGURE_LABELS` (no time series: 9 MB a
+    run; ``auv-alloc simulate`` writes them). ``duration`` shortens every run."""
     start = time.perf_counter()
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
@@ -767,7 +762,7 @@ def reproduce_section(
     for scenario in (*STUDY_SCENARIOS, *HEALTHY_SCENARIOS):
         mine = {s.label: r for s, r in zip(specs, runs, strict=True) if s.scenario == scenario}
         shown = {label: mine[label] for label in FIGURE_LABELS if label in mine} or mine
-        written = write_scenario(scenario, shown, out / scenario, series=False)
+        written = write_scenario(scenario, shown, out / scenario, series=False, draw=draw)
         drawn[scenario] = tuple(path for path in written if path.suffix == ".png")
         files += written
     return Section(out, study, healthy, tuple(files), time.perf_counter() - start, len(specs), drawn)
@@ -834,7 +829,8 @@ def section_markdown(section: Section, root: Path) -> str:
         "",
     ]
     for scenario, paths in section.figures.items():
-        lines += [f"### {scenario}", "", *(f"![{path.stem}]({link(path)})" for path in paths), ""]
+        if paths:  # none without the figures (reproduce --no-plots)
+            lines += [f"### {scenario}", "", *(f"![{path.stem}]({link(path)})" for path in paths), ""]
     lines += ["Data: " + ", ".join(f"[{link(path)}]({link(path)})" for path in data), ""]
     return "\n".join(lines)
 
@@ -913,6 +909,7 @@ def reproduce(
     allocator_names: Sequence[str] | None = None,
     progress: bool = False,
     campaign: bool = False,
+    draw: bool = True,
 ) -> Reproduction:
     """Tables 1-2, Figs. 9-15 with metrics, the allocator benchmark, the BlueROV2 Heavy study
     (``bluerov2-heavy/``) and ``index.md`` in ``directory``.
@@ -923,27 +920,26 @@ def reproduce(
     allocator); ``jobs`` worker processes (default: all cores) run the closed-loop runs and the benchmark.
     ``progress`` shows progress bars on stderr (closed-loop runs, then benchmark cases). ``campaign``
     adds the Heavy's campaign (:func:`reproduce_campaign`, in :data:`CAMPAIGN_DIRECTORY`; its smoke test
-    when ``duration`` is given), resumable, and its section of ``index.md``.
+    when ``duration`` is given), resumable, and its section of ``index.md``. ``draw=False`` writes every
+    file but the figures (no PNG, and matplotlib is not imported: ``auv-alloc reproduce --no-plots``).
     """
-    from closedloop import plots as figures
-
     start = time.perf_counter()
     out = Path(directory)
-    plan = {s: figure_runs(s, compare=s != "comparison", duration=duration) for s in figures.PAPER_FIGURES}
+    plan = {s: figure_runs(s, compare=s != "comparison", duration=duration) for s in SECTIONS}
     flat = [spec for specs in plan.values() for spec in specs]
     results = dict(zip(flat, simulate_runs(flat, jobs, progress=progress), strict=True))
     runs = {s: {spec.label: results[spec] for spec in specs} for s, specs in plan.items()}
     frame = tables.paper_tables()
     files = write_tables(frame, out / "tables")
     for scenario, scenario_runs in runs.items():
-        files += write_scenario(scenario, scenario_runs, out / "closedloop" / scenario)
+        files += write_scenario(scenario, scenario_runs, out / "closedloop" / scenario, draw=draw)
     cases = build_cases()
     if case_patterns:
         cases = cases.select(case_patterns)
         if not len(cases):
             raise ValueError(f"no case id matches {' '.join(case_patterns)}")
     sweep = runner.run(cases, allocator_names, jobs=jobs, progress=progress)
-    files += write_benchmark(sweep.results, out / "bench")
+    files += write_benchmark(sweep.results, out / "bench", draw=draw)
     # the claims' T_m sweep; shortened runs (--quick) sweep T_m = 80 N only
     thrusts = claims.THRUSTS if duration is None else (claims.ESTIMATED_THRUST,)
     tank = claims.LAB_TANK_THRUSTS if duration is None else (claims.ESTIMATED_THRUST,)
@@ -957,7 +953,9 @@ def reproduce(
     )
     # each run record and its checksum (benchmarks.atomic)
     files += [*sorted((out / "claims" / "runs").glob("*.json*")), out / "claims" / "claims.csv"]
-    heavy = reproduce_section(out / "bluerov2-heavy", jobs=jobs, duration=duration, progress=progress)
+    heavy = reproduce_section(
+        out / "bluerov2-heavy", jobs=jobs, duration=duration, progress=progress, draw=draw
+    )
     files += heavy.files
     grid = (
         reproduce_campaign(out / CAMPAIGN_DIRECTORY, jobs=jobs, quick=duration is not None, progress=progress)
@@ -966,9 +964,10 @@ def reproduce(
     )
     files += grid.files if grid is not None else ()
     runs_note = "the paper's durations" if duration is None else f"every run shortened to {duration:g} s"
+    drawn = "" if draw else "; no figures (--no-plots)"
     note = (
         f"Written by `auv-alloc reproduce` ({runs_note}, {len(cases)} benchmark cases, "
-        f"jobs = {worker_count(jobs)}) in {time.perf_counter() - start:.0f} s before this index."
+        f"jobs = {worker_count(jobs)}{drawn}) in {time.perf_counter() - start:.0f} s before this index."
     )
     index = out / "index.md"
     ranges = claims.claims_markdown(swept.results)

@@ -3,10 +3,10 @@
 Each figure has a ``draw_*`` function that returns the :class:`~matplotlib.figure.Figure` and a
 function that writes it as PNG and returns the path:
 
-* :func:`draw_runtime` / :func:`runtime_distribution`: solve time per allocator, log scale, boxes
-  coloured by allocator family.
-* :func:`draw_error_vs_runtime` / :func:`error_vs_runtime`: magnitude error against solve time, one
-  point per (allocator, case), one panel per family.
+* :func:`draw_runtime` / :func:`runtime_distribution`: CPU time per call per allocator, log scale,
+  boxes coloured by allocator family.
+* :func:`draw_error_vs_runtime` / :func:`error_vs_runtime`: magnitude error against CPU time per call,
+  one point per (allocator, case), one panel per family.
 * :func:`draw_attainable_slice` / :func:`attainable_slice`: a plane through the demand space (for Odin,
   tau_N = 0) with the boundary of the attainable set, ||T*||_inf = 1 (Eq. 21), and where each
   allocator lands for demands beyond it, one panel per family.
@@ -51,6 +51,8 @@ from benchmarks.styles import (
 from closedloop.plots import plain_number, plain_ticks
 
 PathLike = str | os.PathLike[str]
+#: Thrust bounds (lower, upper), each a number or one per thruster.
+Bounds = tuple[float | Sequence[float], float | Sequence[float]]
 #: Axis labels of Odin's normalised demand (Eq. 12): surge force, sway force, yaw moment.
 ODIN_DOFS: tuple[str, ...] = ("tau_X", "tau_Y", "tau_N")
 
@@ -111,17 +113,20 @@ WHISKERS = (5.0, 95.0)
 
 
 def draw_runtime(results: pd.DataFrame) -> Figure:
-    """Box plot of ``solve_time`` [µs] per allocator that ran, grouped and coloured by family, log scale.
+    """Box plot of ``cpu_time`` [µs] per allocator that ran, grouped and coloured by family, log scale.
 
-    Boxes span the quartiles, whiskers :data:`WHISKERS`; the calls beyond them (on a shared machine,
-    mostly waits for a core, not the method's cost) are not drawn, so they do not set the scale.
+    The CPU time of each call (:mod:`benchmarks.runner`: the process's CPU clock around ``allocate``),
+    not its wall-clock time: on a shared machine a call that waits for a core takes longer on the wall
+    but not on the CPU, so the boxes show the method's cost, not the machine's load. Boxes span the
+    quartiles, whiskers :data:`WHISKERS`; the calls beyond them are not drawn, so they do not set the
+    scale.
     """
     ran = _ran(results)
     groups = by_family(list(dict.fromkeys(ran["allocator"])))
     names = [name for members in groups.values() for name in members]
     figure, axes = _figure(max(4.0, 0.55 * len(names) + 2.0), 4.0)
     boxes = axes.boxplot(
-        [1e6 * ran.loc[ran["allocator"] == name, "solve_time"] for name in names],
+        [1e6 * ran.loc[ran["allocator"] == name, "cpu_time"] for name in names],
         whis=WHISKERS,
         showfliers=False,
         patch_artist=True,
@@ -132,8 +137,8 @@ def draw_runtime(results: pd.DataFrame) -> Figure:
         box.set(facecolor=FAMILY_COLOURS[family_of(name)], edgecolor="0.2", alpha=0.85)
     axes.set_xticks(range(1, len(names) + 1), names, rotation=35, ha="right")
     axes.set_yscale("log")
-    axes.set_ylabel("solve time per call [µs]")
-    axes.set_title("Runtime per call (boxes: quartiles, whiskers: 5-95 %, white: median)")
+    axes.set_ylabel("CPU time per call [µs]")
+    axes.set_title("CPU time per allocate() call (boxes: quartiles, whiskers: 5-95 %, white: median)")
     axes.grid(True, axis="y", which="major", alpha=0.3)
     plain_ticks(axes.yaxis)
     handles = [Patch(color=FAMILY_COLOURS[family], label=family) for family in groups]
@@ -147,7 +152,8 @@ def runtime_distribution(results: pd.DataFrame, path: PathLike) -> Path:
 
 
 def draw_error_vs_runtime(results: pd.DataFrame) -> Figure:
-    """Magnitude error |tau - achieved| / |tau| against solve time, one point per (allocator, case).
+    """Magnitude error |tau - achieved| / |tau| against the call's CPU time (as :func:`draw_runtime`), one
+    point per (allocator, case).
 
     One panel per allocator family (:func:`benchmarks.styles.by_family`), all panels on the same axes,
     so a family's members are told apart by colour and marker and the families compare panel to panel.
@@ -162,7 +168,7 @@ def draw_error_vs_runtime(results: pd.DataFrame) -> Figure:
         for name in members:
             rows = ran[ran["allocator"] == name]
             axes.scatter(
-                1e6 * rows["solve_time"], rows["magnitude_error"], s=12, alpha=0.5, label=name, **styles[name]
+                1e6 * rows["cpu_time"], rows["magnitude_error"], s=12, alpha=0.5, label=name, **styles[name]
             )
         axes.set_xscale("log")
         axes.set_yscale("symlog", linthresh=1e-6)
@@ -172,7 +178,7 @@ def draw_error_vs_runtime(results: pd.DataFrame) -> Figure:
     for axes in panels:
         plain_ticks(axes.xaxis)
         axes.yaxis.set_major_formatter(FuncFormatter(plain_number))
-    _label_outer(panels, "solve time per call [µs]", "|tau - achieved| / |tau|")
+    _label_outer(panels, "CPU time per call [µs]", "|tau - achieved| / |tau|")
     figure.suptitle(f"Error against runtime, one point per case ({LEGEND_TITLE})")
     return figure
 
@@ -187,6 +193,7 @@ def draw_attainable_slice(
     *,
     weights: Sequence[float],
     effectiveness: np.ndarray | None = None,
+    bounds: Bounds | None = None,
     plane: tuple[int, int] = (0, 1),
     demands: int = 8,
     beyond: float = 1.2,
@@ -198,8 +205,9 @@ def draw_attainable_slice(
     direction u its boundary lies at radius 1 / t*(u): the curve is exact, no contouring needed. The
     ``demands`` test demands sit ``beyond`` times outside it; each allocator's achieved tau is drawn
     projected onto the plane (an allocator that turns the direction also leaves the plane). One panel
-    per allocator family, on the same axes, each with the boundary and the demands. Allocators that
-    cannot be built are left out.
+    per allocator family, on the same axes, each with the boundary and the demands. ``bounds`` (lower,
+    upper) are the thrusters' (default the allocators', [-1, 1]): the set and every allocator use them.
+    Allocators that cannot be built are left out.
     """
     b = allocators.ODIN_EFFECTIVENESS if effectiveness is None else np.asarray(effectiveness, dtype=float)
     w = np.asarray(weights, dtype=float)
@@ -211,7 +219,8 @@ def draw_attainable_slice(
         return points
 
     circle = in_plane(np.linspace(0.0, 2.0 * np.pi, 361))
-    zonotope = attainable(b, w)
+    zonotope = attainable(b, w, bounds)
+    limits = {} if bounds is None else {"bounds": bounds}
     boundary = circle / np.asarray(zonotope.gauge(circle))[:, None]
     tests = in_plane(np.linspace(0.0, 2.0 * np.pi, demands, endpoint=False) + np.pi / demands)
     tests *= beyond / np.asarray(zonotope.gauge(tests))[:, None]
@@ -219,7 +228,7 @@ def draw_attainable_slice(
     achieved: dict[str, np.ndarray] = {}
     for name in allocator_names:
         try:
-            batch = allocators.create(name, b).allocate_many(tests, w)
+            batch = allocators.create(name, b, **limits).allocate_many(tests, w)
         except (ImportError, allocators.AllocationInputError):
             continue
         achieved[name] = batch.achieved[~batch.rescued]  # the safety net's answers are not the method's
@@ -229,7 +238,7 @@ def draw_attainable_slice(
     styles = _styles(list(achieved))
     for axes, members in zip(panels, groups.values(), strict=True):
         axes.fill(boundary[:, i], boundary[:, j], color="0.92", zorder=0)
-        axes.plot(boundary[:, i], boundary[:, j], color="k", lw=1.5, label="||T*||_inf = 1 (linf)")
+        axes.plot(boundary[:, i], boundary[:, j], color="k", lw=1.5, label="attainable boundary (t* = 1)")
         axes.scatter(
             tests[:, i], tests[:, j], marker="x", color="k", s=40, label=f"demand ({beyond:g}x beyond)"
         )
@@ -252,6 +261,7 @@ def attainable_slice(
     *,
     weights: Sequence[float],
     effectiveness: np.ndarray | None = None,
+    bounds: Bounds | None = None,
     plane: tuple[int, int] = (0, 1),
     demands: int = 8,
     beyond: float = 1.2,
@@ -262,6 +272,7 @@ def attainable_slice(
         allocator_names,
         weights=weights,
         effectiveness=effectiveness,
+        bounds=bounds,
         plane=plane,
         demands=demands,
         beyond=beyond,
@@ -270,12 +281,29 @@ def attainable_slice(
     return _save(figure, path)
 
 
-def plot_all(results: pd.DataFrame, folder: PathLike, *, slice_weights: Sequence[float]) -> list[Path]:
-    """The three figures of a sweep on Odin into ``folder``; the slice uses ``slice_weights``."""
+def plot_all(
+    results: pd.DataFrame,
+    folder: PathLike,
+    *,
+    slice_weights: Sequence[float],
+    effectiveness: np.ndarray | None = None,
+    bounds: Bounds | None = None,
+    labels: Sequence[str] = ODIN_DOFS,
+) -> list[Path]:
+    """The three figures of a sweep on one layout into ``folder`` (default Odin's; else its
+    ``effectiveness``, ``bounds`` and DOF ``labels``); the slice, through the first two DOFs, uses
+    ``slice_weights``."""
     target = Path(folder)
     names = list(dict.fromkeys(_ran(results)["allocator"]))
     return [
         runtime_distribution(results, target / "runtime.png"),
         error_vs_runtime(results, target / "error_vs_runtime.png"),
-        attainable_slice(names, target / "attainable_slice.png", weights=slice_weights),
+        attainable_slice(
+            names,
+            target / "attainable_slice.png",
+            weights=slice_weights,
+            effectiveness=effectiveness,
+            bounds=bounds,
+            labels=labels,
+        ),
     ]

@@ -17,8 +17,17 @@ Recorded per row: ``thrust``, ``achieved`` = B W T (Eq. 16), ``residual`` = max_
 achieved, undefined where either is zero), ``thrust_linf`` and ``thrust_l2``, ``bound_violation`` =
 max(0, ||T||_inf - 1), the allocator's ``feasible`` and ``status``, ``rescue`` (the label of
 :class:`allocators.Rescue`: ``none`` when the method answered itself, else why the safety net answered
-in its place; empty for a row that raised), ``solve_time`` [s] of one ``allocate`` call, and from the case
-its ``linf_optimum`` t* and whether it is ``attainable`` (t* <= 1).
+in its place; empty for a row that raised), the timings of the ``allocate`` call (:data:`TIMINGS`) and from
+the case its ``linf_optimum`` t* and whether it is ``attainable`` (t* <= 1).
+
+Timings, each in seconds, of one ``allocate`` call: ``solve_time``, what the allocator reports (its own
+wall-clock span of the solve, inside the call); ``cpu_time``, the CPU time the process spent in the whole
+call (``time.process_time_ns`` before and after it); ``wall_time``, the wall-clock time of the same span
+(``time.perf_counter_ns``). The CPU time is the process's, not the calling thread's
+(``time.thread_time_ns``), so work a solver hands to threads of its own is counted (a threaded BLAS or
+solver); nothing else runs in a benchmark worker while it allocates. A wait for a core on a shared
+machine counts in ``wall_time`` and ``solve_time`` but not in ``cpu_time``: the runtime box plot
+(:func:`benchmarks.plots.draw_runtime`) draws ``cpu_time``.
 """
 
 from __future__ import annotations
@@ -28,6 +37,7 @@ import hashlib
 import io
 import os
 import re
+import time
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import as_completed
@@ -50,8 +60,10 @@ __all__ = ["Chunk", "ResumeWarning", "Sweep", "chunks_for", "read_chunk", "run",
 
 IDENTITY: tuple[str, ...] = ("allocator", "case_id", "layout", "fault", "kind", "attainable", "linf_optimum")
 OUTCOME: tuple[str, ...] = ("feasible", "rescue", "status", "error")
+#: The timing columns [s] (module docstring): the allocator's own, the call's CPU and wall-clock time.
+TIMINGS: tuple[str, ...] = ("solve_time", "cpu_time", "wall_time")
 MEASUREMENTS: tuple[str, ...] = (
-    "solve_time",
+    *TIMINGS,
     "residual",
     "magnitude_error",
     "direction_error_deg",
@@ -104,8 +116,9 @@ class CorruptResultError(ValueError):
     """A result file on disk does not hold what it should (the message names the file and why)."""
 
 
-def measure(case: Case, allocation: Allocation) -> dict[str, Any]:
-    """The result row of one allocation (see the module docstring for the definitions)."""
+def measure(case: Case, allocation: Allocation, cpu_time: float, wall_time: float) -> dict[str, Any]:
+    """The result row of one allocation (see the module docstring for the definitions); ``cpu_time``
+    and ``wall_time`` [s] of the call that made it, as :func:`timed` measures them."""
     tau, achieved, thrust = allocation.demand, allocation.achieved, allocation.thrust
     size, reach = float(np.linalg.norm(tau)), float(np.linalg.norm(achieved))
     miss = float(np.linalg.norm(tau - achieved))
@@ -122,6 +135,8 @@ def measure(case: Case, allocation: Allocation) -> dict[str, Any]:
         status=allocation.status,
         error="",
         solve_time=allocation.solve_time,
+        cpu_time=cpu_time,
+        wall_time=wall_time,
         residual=float(np.max(np.abs(tau - achieved), initial=0.0)),
         magnitude_error=miss / size if size > 0.0 else miss,
         direction_error_deg=direction,
@@ -160,10 +175,20 @@ def _vectors(case: Case, thrust: np.ndarray, achieved: np.ndarray) -> dict[str, 
     return {f"{name}_{j + 1}": float(x) for name, vector in values.items() for j, x in enumerate(vector)}
 
 
+def timed(allocator: allocators.Allocator, case: Case) -> tuple[Allocation, float, float]:
+    """``allocator.allocate`` on ``case``'s demand and weights, with the call's process CPU time and
+    wall-clock time [s] (module docstring)."""
+    demand, weights = np.asarray(case.demand), np.asarray(case.weights)
+    wall, cpu = time.perf_counter_ns(), time.process_time_ns()
+    allocation = allocator.allocate(demand, weights)
+    cpu, wall = time.process_time_ns() - cpu, time.perf_counter_ns() - wall
+    return allocation, 1e-9 * cpu, 1e-9 * wall
+
+
 def run_chunk(chunk: Chunk) -> pd.DataFrame:
     """Build the allocator once, then allocate every case; failures become rows, never exceptions.
 
-    With ``warmup`` one untimed call precedes the timed ones, so ``solve_time`` is the steady-state cost
+    With ``warmup`` one untimed call precedes the timed ones, so the timings are the steady-state cost
     (caches such as linf's per-fault plan are then warm, as in a running controller).
     """
     try:
@@ -179,7 +204,7 @@ def run_chunk(chunk: Chunk) -> pd.DataFrame:
     rows = []
     for case in chunk.cases:
         try:
-            rows.append(measure(case, allocator.allocate(np.asarray(case.demand), np.asarray(case.weights))))
+            rows.append(measure(case, *timed(allocator, case)))
         except Exception as exc:
             rows.append(failure(chunk.allocator, case, exc))
     return conform(pd.DataFrame(rows))

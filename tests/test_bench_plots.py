@@ -67,16 +67,31 @@ def test_the_attainable_slice_leaves_out_allocators_that_cannot_be_built():
     figure = plots.draw_attainable_slice(["linf", "not-registered", "scale"], weights=(0, 1, 1, 1), demands=6)
     pseudo, exact = figure.axes
     assert (pseudo.get_title(), exact.get_title()) == ("pseudo-inverse", "exact")
-    boundary = ["||T*||_inf = 1 (linf)", "demand (1.2x beyond)"]
+    boundary = ["attainable boundary (t* = 1)", "demand (1.2x beyond)"]
     assert _legend(pseudo) == [*boundary, "scale"] and _legend(exact) == [*boundary, "linf"]
     for axes in (pseudo, exact):  # the demands, then the family's one allocator
         assert [len(series.get_offsets()) for series in axes.collections[-2:]] == [6, 6]
 
 
-def test_runtime_boxes_are_coloured_by_family_and_load_outliers_do_not_set_the_scale(results):
+def test_runtime_boxes_are_cpu_time_so_waits_for_a_core_do_not_move_them(results):
+    loaded = results.copy()
+    linf = (loaded["allocator"] == "linf") & (loaded["error"] == "")
+    loaded.loc[linf, ["solve_time", "wall_time"]] = 1.0  # every call waited a second for a core
+    (axes,) = plots.draw_runtime(loaded).axes
+    assert "CPU time" in axes.get_ylabel() and "CPU time" in axes.get_title()
+    medians = {
+        name: 1e6 * loaded.loc[loaded["allocator"] == name, "cpu_time"].median()
+        for name in ("truncate", "linf")
+    }
+    drawn = [line.get_ydata()[0] for line in axes.lines if line.get_color() == "white"]
+    assert drawn == pytest.approx([medians["truncate"], medians["linf"]], rel=1e-12)
+    assert axes.get_ylim()[1] < 1e5  # µs: the waits are not in the CPU time
+
+
+def test_runtime_boxes_are_coloured_by_family_and_rare_slow_calls_do_not_set_the_scale(results):
     loaded = results.copy()
     slow = loaded.index[(loaded["allocator"] == "linf") & (loaded["error"] == "")][0]
-    loaded.loc[slow, "solve_time"] = 1.0  # one call that waited a second for a core
+    loaded.loc[slow, "cpu_time"] = 1.0  # one call that took a second of CPU
     (axes,) = plots.draw_runtime(loaded).axes
     assert axes.get_ylim()[1] < 1e5  # µs: the 1e6 µs outlier is beyond the 95 % whisker, not drawn
     labels = [tick.get_text() for tick in axes.get_xticklabels()]

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import re
 import sys
+import threading
+import time
 
 import numpy as np
 import pandas as pd
@@ -24,7 +26,7 @@ def cases() -> CaseSet:
 
 def comparable(frame: pd.DataFrame) -> pd.DataFrame:
     """Everything but the timing, which differs from run to run."""
-    return frame.drop(columns="solve_time").reset_index(drop=True)
+    return frame.drop(columns=list(runner.TIMINGS)).reset_index(drop=True)
 
 
 def test_records_every_quantity_of_the_table_1_case(cases):
@@ -56,8 +58,51 @@ def test_an_allocator_that_cannot_be_built_is_recorded_and_the_others_still_run(
     bad, good = results[results["allocator"] == "no-such-allocator"], results[results["allocator"] == "linf"]
     assert len(bad) == len(good) == len(cases)
     assert bad["error"].str.startswith("UnknownAllocatorError: unknown allocator 'no-such-allocator'").all()
-    assert bad["solve_time"].isna().all() and not bad["feasible"].any()
-    assert (good["error"] == "").all() and good["solve_time"].notna().all()
+    assert bad[list(runner.TIMINGS)].isna().all().all() and not bad["feasible"].any()
+    assert (good["error"] == "").all() and good[list(runner.TIMINGS)].notna().all().all()
+
+
+class _Waits:
+    """An allocator stand-in whose call waits 50 ms without using the CPU (as a call waiting for a core)."""
+
+    def allocate(self, demand, weights):
+        time.sleep(0.05)
+        return "allocation"
+
+
+class _Hands:
+    """An allocator stand-in that hands 50 ms of CPU work to a thread of its own, as a threaded solver."""
+
+    def allocate(self, demand, weights):
+        def spin() -> None:
+            end = time.thread_time() + 0.05
+            while time.thread_time() < end:
+                pass
+
+        worker = threading.Thread(target=spin)
+        worker.start()
+        worker.join()
+        return "allocation"
+
+
+def test_cpu_time_leaves_out_a_wait_and_counts_a_solver_thread_and_wall_time_counts_both():
+    case = Case("odin/healthy/ok", "odin", "healthy", "grid", (0.1, 0.1, 0.1), (1.0,) * 4, 0.2)
+    _, cpu, wall = runner.timed(_Waits(), case)
+    assert wall >= 0.05 and cpu < 0.01
+    _, cpu, wall = runner.timed(_Hands(), case)
+    assert cpu >= 0.045 and wall >= 0.045
+
+
+def test_every_row_that_ran_has_its_cpu_and_wall_time_and_cpu_never_exceeds_wall_for_linf(cases):
+    results = runner.run(cases, ["linf", "truncate"], jobs=1, progress=False).results
+    assert list(results.columns[: len(runner.COLUMNS)]) == list(runner.COLUMNS)
+    assert set(runner.TIMINGS) <= set(results.columns)
+    timings = results[list(runner.TIMINGS)]
+    assert (timings > 0.0).all().all()
+    # single-threaded methods: the call's CPU time fits inside its wall-clock span (clock resolution 1 ns)
+    assert (results["cpu_time"] <= results["wall_time"] + 1e-6).all()
+    # the allocator's own solve_time is a span inside the call
+    assert (results["solve_time"] <= results["wall_time"] + 1e-6).all()
 
 
 def test_a_failing_case_is_recorded_and_the_rest_of_its_chunk_still_runs():

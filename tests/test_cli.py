@@ -313,6 +313,69 @@ def test_reproduce_lists_every_file_it_wrote_and_the_time(quick_reproduction):
     assert re.search(summary, printed, re.MULTILINE)
 
 
+#: ``auv-alloc reproduce --quick --no-plots`` in a fresh interpreter where matplotlib cannot be imported,
+#: its runs shortened further (a test's budget); prints the modules of matplotlib that got imported.
+WITHOUT_MATPLOTLIB = """
+import sys
+
+class Blocked:
+    def find_spec(self, name, path=None, target=None):
+        if name.partition(".")[0] == "matplotlib":
+            raise ImportError("matplotlib is blocked by the test")
+
+sys.meta_path.insert(0, Blocked())
+from auv_alloc import cli
+
+cli.QUICK_DURATION = 0.5
+code = cli.main(["reproduce", "--quick", "--no-plots", "--jobs", "1", "--out", sys.argv[1]])
+print("exit", code, "matplotlib modules", sorted(m for m in sys.modules if m.startswith("matplotlib")))
+"""
+
+
+def test_reproduce_no_plots_writes_every_file_but_the_figures_without_importing_matplotlib(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "r"
+    done = subprocess.run(
+        [sys.executable, "-c", WITHOUT_MATPLOTLIB, str(out)], capture_output=True, text=True, timeout=900
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.splitlines()[-1] == "exit 0 matplotlib modules []"
+    written = sorted(path.relative_to(out).as_posix() for path in out.rglob("*") if path.is_file())
+    assert not [name for name in written if name.endswith(".png")]
+    expected = [
+        "tables/paper_tables.md",
+        "closedloop/circle/metrics.csv",
+        "closedloop/sinusoid/metrics.csv",
+        "closedloop/comparison/metrics.csv",
+        "bench/results.csv",
+        "bench/summary.md",
+        "claims/claims.csv",
+        "bluerov2-heavy/study.csv",
+        "bluerov2-heavy/helix/metrics.csv",
+        "index.md",
+    ]
+    assert set(expected) <= set(written)
+    index = (out / "index.md").read_text()
+    assert "![" not in index and "no figures (--no-plots)" in index
+    listed = [line.removeprefix("wrote ") for line in done.stdout.splitlines() if line.startswith("wrote ")]
+    assert sorted(Path(line).relative_to(out).as_posix() for line in listed) == written
+
+
+def test_without_matplotlib_reproduce_with_figures_fails_before_any_work_naming_the_extra(tmp_path):
+    import subprocess
+    import sys
+
+    script = WITHOUT_MATPLOTLIB.replace('"--no-plots", ', "")
+    done = subprocess.run(
+        [sys.executable, "-c", script, str(tmp_path / "r")], capture_output=True, text=True, timeout=300
+    )
+    assert done.stdout.splitlines()[-1].startswith("exit 1 ")
+    assert "pip install 'auv-allocation[plots]'" in done.stderr
+    assert sorted(path.name for path in (tmp_path / "r").iterdir()) == []
+
+
 def test_python_m_auv_alloc_and_the_console_script_are_the_same_main():
     import importlib
     import subprocess
@@ -579,6 +642,50 @@ def test_bench_takes_a_vehicle_file_with_its_bounds_and_gauges_cases_by_lp(capsy
             bounds=[(None, None)] * 8 + [(0, None)],
         )
         assert case["linf_optimum"] == pytest.approx(lp.x[-1], rel=1e-7, abs=1e-9), case["case_id"]
+
+
+def test_bench_on_an_own_vehicle_by_default_runs_its_own_case_set_and_draws_its_figures(capsys, tmp_path):
+    argv = ["bench", "--vehicle", EIGHT_FILE, "--allocators", "linf", "pinv", "qpso-1d", "--jobs", "1"]
+    code, _, err = run(capsys, *argv, "--out", str(tmp_path))
+    assert code == 0, err
+    # qpso-1d needs a 1-D null space; the 6 x 8 layout has a 2-D one: left out with a note, not 260 errors
+    note = "auv-alloc bench: skipping qpso-1d: cannot be built on my-eight: qpso-1d (Eq. 23) needs a 1-D"
+    assert note in err
+    rows = pd.read_csv(tmp_path / "results.csv")
+    assert set(rows["layout"]) == {"my-eight"} and set(rows["allocator"]) == {"linf", "pinv"}
+    faults = 1 + 8 + 4  # healthy, each of the 8 thrusters dead, 4 random partial faults
+    per_fault = cli.OWN_CASES["random_demands"] + 2 * cli.OWN_CASES["boundary"]
+    assert len(rows) == 2 * faults * per_fault and set(rows["kind"]) == {"random", "boundary", "beyond"}
+    assert sorted(path.name for path in (tmp_path / "plots" / "my-eight").iterdir()) == [
+        "attainable_slice.png",
+        "error_vs_runtime.png",
+        "runtime.png",
+    ]
+    assert not (tmp_path / "plots" / "runtime.png").exists()  # no Odin rows, no Odin figures
+
+
+def test_bench_adds_odin_s_cases_when_odin_is_named_next_to_an_own_vehicle(capsys, tmp_path):
+    argv = ["bench", "--vehicle", "odin", EIGHT_FILE, "--allocators", "linf", "--jobs", "1", "--no-plots"]
+    code, _, err = run(capsys, *argv, "--out", str(tmp_path))
+    assert code == 0, err
+    rows = pd.read_csv(tmp_path / "results.csv")
+    assert set(rows["layout"]) == {"odin", "my-eight"}
+    assert "grid" in set(rows.loc[rows["layout"] == "odin", "kind"])  # Odin's recipe, its grid included
+    assert "grid" not in set(rows.loc[rows["layout"] == "my-eight", "kind"])
+
+
+def test_the_attainable_slice_of_an_own_layout_is_drawn_under_its_bounds():
+    from benchmarks import plots
+    from plant import vehicle_file
+
+    eight = vehicle_file.load(EIGHT_FILE)
+    figure = plots.draw_attainable_slice(
+        ["linf"], weights=np.ones(8), effectiveness=eight.effectiveness, bounds=eight.bounds, demands=4
+    )
+    boundary = figure.axes[0].lines[0].get_xydata()
+    # by hand: the four horizontal thrusters give 0.25 of surge each, at +1 forward and -0.75 in reverse
+    assert boundary[:, 0].max() == pytest.approx(1.0, abs=1e-9)
+    assert boundary[:, 0].min() == pytest.approx(-0.75, abs=1e-9)
 
 
 def test_bench_skips_an_allocator_whose_backend_is_missing_with_a_note(capsys, tmp_path, monkeypatch):

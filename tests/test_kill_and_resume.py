@@ -22,7 +22,7 @@ import pandas as pd
 import pytest
 
 from auv_alloc.cli import main
-from benchmarks.runner import ResumeWarning
+from benchmarks.runner import TIMINGS, ResumeWarning
 from tests.damage import change_a_digit_in_csv, change_a_digit_in_json
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -94,8 +94,8 @@ def test_bench_killed_then_resumed_over_a_corrupt_chunk_gives_the_uninterrupted_
     assert [message for message in messages if str(header_only) in message]
     assert [message for message in messages if f"{changed} does not match its checksum" in message]
     capsys.readouterr()
-    reference = pd.read_csv(tmp_path / "reference" / "results.csv").drop(columns="solve_time")
-    resumed = pd.read_csv(out / "results.csv").drop(columns="solve_time")
+    reference = pd.read_csv(tmp_path / "reference" / "results.csv").drop(columns=list(TIMINGS))
+    resumed = pd.read_csv(out / "results.csv").drop(columns=list(TIMINGS))
     pd.testing.assert_frame_equal(resumed, reference)
 
 
