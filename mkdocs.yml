@@ -69,7 +69,7 @@ markdown_extensions:
   - pymdownx.superfences
 extra_javascript:
   - javascripts/mathjax.js
-  - javascripts/mathjax/tex-chtml.js
+  - javascripts/mathjax/startup.js
 extra_css:
   - css/pygments.css
   - css/extra.css

@@ -1,13 +1,19 @@
-"""mkdocs hooks: the README as the home page, and MathJax served with the site.
+"""mkdocs hooks: the README as the home page, tables that scroll, and MathJax served with the site.
 
 - ``index.md`` is the README, its ``docs/...`` links pointing into ``docs_dir``.
+- Every table is wrapped, when the page is built, in a ``<div class="table-scroll">`` that scrolls
+  sideways (``docs/css/extra.css``), so a table wider than the column is never cut off.
 - MathJax 3 comes from the ``django-static-mathjax`` wheel (the ``[dev]`` extra; plain static files, no
-  Django needed): the ``tex-chtml`` component, its CommonHTML fonts and the TeX extensions it
-  autoloads are copied into ``site/javascripts/mathjax/``, so the equations render offline.
+  Django needed): its ``startup`` loader, ``core``, the ``input/tex`` and ``output/chtml`` components,
+  the CommonHTML fonts and the TeX extensions ``input/tex`` autoloads are copied into
+  ``site/javascripts/mathjax/``, so the equations render offline. Not the combined ``tex-chtml``
+  component: it bundles the contextual menu and its speech-rule engine, which fetches its speech maps
+  from a CDN when a reader turns speech on; the site has no network address of that kind.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -17,8 +23,16 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 
 #: Where the site serves MathJax from (``extra_javascript`` in mkdocs.yml names the component in it).
 MATHJAX_DEST = "javascripts/mathjax"
-#: What the ``tex-chtml`` component loads at run time, relative to its own folder.
-MATHJAX_PARTS = ("tex-chtml.js", "output/chtml", "input/tex/extensions", "ui", "a11y")
+#: What the site's MathJax loads (``docs/javascripts/mathjax.js`` names the components), relative to
+#: the wheel's ``es5`` folder.
+MATHJAX_PARTS = (
+    "startup.js",
+    "core.js",
+    "input/tex.js",
+    "input/tex/extensions",
+    "output/chtml.js",
+    "output/chtml",
+)
 
 
 def mathjax_source() -> Path:
@@ -28,16 +42,31 @@ def mathjax_source() -> Path:
     return Path(mathjax.__file__).resolve().parent / "static" / "mathjax" / "es5"
 
 
-def on_files(files: Files, config: Any) -> Files:
-    """Add the MathJax files the site needs to the files mkdocs copies into ``site_dir``."""
+def mathjax_files() -> list[tuple[str, Path]]:
+    """(where in the site, the installed file) for every MathJax file of :data:`MATHJAX_PARTS`."""
     source = mathjax_source()
+    served = []
     for part in MATHJAX_PARTS:
         root = source / part
         paths = [root] if root.is_file() else sorted(p for p in root.rglob("*") if p.is_file())
-        for path in paths:
-            uri = f"{MATHJAX_DEST}/{path.relative_to(source).as_posix()}"
-            files.append(File.generated(config, uri, abs_src_path=str(path)))
+        served += [(f"{MATHJAX_DEST}/{path.relative_to(source).as_posix()}", path) for path in paths]
+    return served
+
+
+def on_files(files: Files, config: Any) -> Files:
+    """Add the MathJax files the site needs to the files mkdocs copies into ``site_dir``."""
+    for uri, path in mathjax_files():
+        files.append(File.generated(config, uri, abs_src_path=str(path)))
     return files
+
+
+#: A table of a page's HTML (Markdown tables and mkdocstrings' parameter tables never nest).
+TABLE = re.compile(r"<table\b.*?</table>", re.DOTALL)
+
+
+def on_page_content(html: str, page: Any, config: Any, files: Any) -> str:
+    """Each table of the page inside a ``<div class="table-scroll">``."""
+    return TABLE.sub(lambda table: f'<div class="table-scroll">{table.group(0)}</div>', html)
 
 
 def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:

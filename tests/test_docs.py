@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import importlib.util
 import re
+import shutil
+import subprocess
 import textwrap
 from pathlib import Path
 from types import ModuleType
@@ -177,6 +179,62 @@ def test_mathjax_is_served_with_the_site_not_from_a_cdn() -> None:
     assert not [s for s in scripts if "://" in s]
     assert config["theme"].get("highlightjs") is False  # the theme's highlight.js is a CDN script too
     hooks = load_docs_module("hooks")
-    served = f"{hooks.MATHJAX_DEST}/tex-chtml.js"
-    assert served in scripts
-    assert (hooks.mathjax_source() / "tex-chtml.js").is_file()
+    assert f"{hooks.MATHJAX_DEST}/startup.js" in scripts
+    served = dict(hooks.mathjax_files())
+    assert f"{hooks.MATHJAX_DEST}/startup.js" in served and f"{hooks.MATHJAX_DEST}/core.js" in served
+    # no network address in what the site serves (the combined tex-chtml.js bundles a speech engine
+    # that fetches its maps from cdn.jsdelivr.net)
+    for uri, path in served.items():
+        if path.suffix == ".js":
+            assert not re.search(r"https?://[^\s\"']*(cdn|jsdelivr|unpkg|cloudflare)", path.read_text()), uri
+
+
+#: Node loads the served MathJax from a folder laid out as the site's (argv[2]), with the wheel's liteDOM
+#: adaptor in place of a browser's DOM (argv[3]), and typesets TeX that needs two autoloaded extensions.
+TYPESET_IN_NODE = r"""
+const site = process.argv[2], adaptor = process.argv[3];
+global.MathJax = {
+  loader: {
+    paths: { mathjax: site },
+    source: { "adaptors/liteDOM": adaptor },
+    load: ["adaptors/liteDOM", "input/tex", "output/chtml"],
+    require: require,
+  },
+  startup: { typeset: false },
+};
+require(site + "/startup.js");
+MathJax.startup.promise
+  .then(() => MathJax.tex2chtmlPromise("\\|T\\|_\\infty \\le 1, \\boldsymbol{\\tau} \\cancel{x} \\tag{12}", { display: true }))
+  .then((node) => {
+    const html = MathJax.startup.adaptor.outerHTML(node);
+    console.log(html.includes("mjx-container") && !html.includes("merror") ? "typeset" : html);
+  })
+  .catch((error) => console.log(error.message));
+"""
+
+
+@pytest.mark.skipif(shutil.which("node") is None, reason="needs node to run MathJax without a browser")
+def test_the_served_mathjax_loads_its_components_and_extensions_from_the_site_alone(tmp_path) -> None:
+    hooks = load_docs_module("hooks")
+    for uri, path in hooks.mathjax_files():
+        target = tmp_path / uri
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(path, target)
+    adaptor = hooks.mathjax_source() / "adaptors" / "liteDOM.js"
+    site = tmp_path / hooks.MATHJAX_DEST
+    done = subprocess.run(
+        ["node", "-e", TYPESET_IN_NODE, "-", str(site), str(adaptor)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.stdout.strip() == "typeset", done.stdout + done.stderr
+
+
+def test_every_table_of_a_page_is_wrapped_in_a_container_that_scrolls_sideways() -> None:
+    hooks = load_docs_module("hooks")
+    html = "<p>a</p><table><tr><td>1</td></tr></table><p>b</p><table class='x'>\n<tr><td>2</td></tr></table>"
+    wrapped = hooks.on_page_content(html, None, None, None)
+    assert wrapped.count('<div class="table-scroll"><table') == 2 and wrapped.count("</table></div>") == 2
+    css = (ROOT / "docs" / "css" / "extra.css").read_text()
+    assert re.search(r"\.table-scroll \{[^}]*overflow-x: auto", css)

@@ -1,6 +1,8 @@
 // MathJax for pymdownx.arithmatex (generic mode): \( ... \) inline, \[ ... \] display. Loaded before
-// javascripts/mathjax/tex-chtml.js, which the site serves itself (docs/hooks.py), so it works offline.
+// javascripts/mathjax/startup.js, which the site serves itself with the components named here
+// (docs/hooks.py), so it works offline; no contextual menu (its speech engine would reach for a CDN).
 window.MathJax = {
+  loader: { load: ["input/tex", "output/chtml"] },
   tex: { inlineMath: [["\\(", "\\)"]], displayMath: [["\\[", "\\]"]], processEscapes: true, processEnvironments: true },
-  options: { ignoreHtmlClass: ".*|", processHtmlClass: "arithmatex" },
+  options: { ignoreHtmlClass: ".*|", processHtmlClass: "arithmatex", enableMenu: false },
 };
