@@ -204,7 +204,9 @@ global.MathJax = {
 };
 require(site + "/startup.js");
 MathJax.startup.promise
-  .then(() => MathJax.tex2chtmlPromise("\\|T\\|_\\infty \\le 1, \\boldsymbol{\\tau} \\cancel{x} \\tag{12}", { display: true }))
+  .then(() => MathJax.tex2chtmlPromise(
+    "\\|T\\|_\\infty \\le 1, \\boldsymbol{\\tau} \\cancel{x} \\tag{12}", { display: true }
+  ))
   .then((node) => {
     const html = MathJax.startup.adaptor.outerHTML(node);
     console.log(html.includes("mjx-container") && !html.includes("merror") ? "typeset" : html);
