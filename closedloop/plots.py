@@ -25,6 +25,7 @@ that is not registered is passed in: ``scenario_figures(..., vehicle=mine)``.
 from __future__ import annotations
 
 import itertools
+import weakref
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -114,6 +115,10 @@ def fault_changes(run: pd.DataFrame) -> list[tuple[float, tuple[float, ...]]]:
     return [(float(t[i]), tuple(float(w) for w in weights[i])) for i in changed]
 
 
+#: Per row of fault-phase labels, the share of the y range added at the top of a labelled axes.
+LABEL_HEADROOM = 0.09
+#: The axes that got their headroom (weakly held: they go with their figures).
+_HEADROOM_GIVEN: weakref.WeakSet[Axes] = weakref.WeakSet()
 #: The white ground under a fault phase's label, so the curves it sits on do not hide it.
 LABEL_GROUND = {"boxstyle": "square,pad=0.15", "facecolor": "white", "edgecolor": "none", "alpha": 0.85}
 
@@ -122,7 +127,15 @@ def _mark(axes: Axes, phases: list[tuple[float, str]], label: bool) -> None:
     """Each fault phase (start t, text) of ``phases``: a dashed vertical line where a phase begins after
     the first, and with ``label`` the phase's text at the top of the axes, on a white ground so the
     curves under it do not hide it; every other label one line lower, so a short phase's label and
-    the next one's do not run into each other."""
+    the next one's do not run into each other. Labelled axes get :data:`LABEL_HEADROOM` more room at
+    the top (call it after the curves and the y limits are set), so the labels sit above the curves."""
+    siblings = axes.get_shared_y_axes().get_siblings(axes)
+    if label and phases and not any(sibling in _HEADROOM_GIVEN for sibling in siblings):
+        low, high = axes.get_ylim()
+        share = LABEL_HEADROOM * min(len(phases), 2)
+        log = axes.get_yscale() == "log" and low > 0.0
+        axes.set_ylim(low, high * (high / low) ** share if log else high + share * (high - low))
+        _HEADROOM_GIVEN.add(axes)  # once per shared y axis
     for number, (t, text) in enumerate(phases):
         if number:
             axes.axvline(t, color="0.35", lw=0.9, ls="--", zorder=1)
@@ -212,9 +225,9 @@ def draw_thrusts(runs: Runs, title: str = "") -> Figure:
     for number, (ax, i) in enumerate(zip(axes, thrusters, strict=True)):
         ax.axhline(1.0, color="grey", lw=0.6, ls=":")
         ax.axhline(-1.0, color="grey", lw=0.6, ls=":")
+        ax.set_ylim(-1.15, 1.15)
         _mark_faults(ax, first, label=number == 0)
         ax.set_ylabel(f"T{i} ({i}HT)")
-        ax.set_ylim(-1.15, 1.15)
     axes[0].set_title(title or "Commanded normalised thruster forces")
     figure.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=3, fontsize=8)
     axes[-1].set_xlabel("t [s]")
@@ -254,6 +267,7 @@ def draw_comparison(runs: Runs, title: str = "") -> Figure:
     track.legend(loc="best", fontsize=8)
     error.axhline(0.05, color="grey", lw=0.8, ls=":", label="0.05 m")
     error.set(xlabel="t [s]", ylabel="position error [m]")
+    plain_ticks(error.yaxis)
     error.grid(alpha=0.3, which="both")
     error.legend(loc="best", fontsize=8)
     return figure
@@ -407,14 +421,14 @@ def draw_thrust_bounds(runs: Runs, title: str = "", vehicle: Vehicle | None = No
     for colour, (label, run) in _coloured(runs):
         for ax, i in zip(axes, ids, strict=True):
             ax.plot(run["t"], run[f"thrust_{i}"], color=colour, lw=0.9, label=f"{label}: commanded")
+    margin = 0.1 * float(np.max(upper) - np.min(lower))
+    axes[0].set_ylim(float(np.min(lower)) - margin, float(np.max(upper)) + margin)  # shared by every panel
     for number, (ax, i) in enumerate(zip(axes, ids, strict=True)):
         j = int(i) - 1
         ax.axhline(upper[j], color="0.4", lw=0.9, label="bounds [lower, upper]")
         ax.axhline(lower[j], color="0.4", lw=0.9)
         _mark_weight_changes(ax, first, label=number in (0, 1))
         ax.set_ylabel(_thruster_label(made_by, i), fontsize=8)
-    margin = 0.1 * float(np.max(upper) - np.min(lower))
-    axes[0].set_ylim(float(np.min(lower)) - margin, float(np.max(upper)) + margin)  # shared by every panel
     figure.suptitle(title or "Commanded thrust and its bounds")
     figure.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=3, fontsize=8)
     for ax in axes[-2:]:

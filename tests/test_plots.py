@@ -110,3 +110,20 @@ def test_fig_15_clips_a_diverging_run_and_says_so():
     # the desired circle spans x in [-1, 1]; the steady run starts at x = 1.1, just outside it
     assert track.get_xlim() == pytest.approx((-1.0 - TRACK_MARGIN, 1.1 + TRACK_MARGIN), abs=0.01)
     assert "rbf-nn clipped" in track.get_title()
+
+
+def test_the_fault_labels_sit_above_every_curve_of_their_panel():
+    run = _frame()
+    run["e_x"] = np.linspace(0.0, 1.0, len(run))  # a curve that rises to the top of the data range
+    top = draw_errors({"with FA": run}).axes[0]
+    figure = top.figure
+    figure.canvas.draw()
+    curve_top = top.transData.transform((0.0, 1.0))[1]  # the curve's highest point, in pixels
+    labels = [text.get_window_extent(figure.canvas.get_renderer()) for text in top.texts]
+    assert len(labels) == 2 and all(box.y0 > curve_top for box in labels)
+
+
+def test_fig_15_error_axis_has_plain_tick_labels():
+    _, error = draw_comparison({"cascaded": _frame()}).axes
+    formatter = error.yaxis.get_major_formatter()
+    assert [formatter(x) for x in (0.00001, 0.01, 1.0, 10.0)] == ["0.00001", "0.01", "1", "10"]
