@@ -188,6 +188,10 @@ def error_vs_runtime(results: pd.DataFrame, path: PathLike) -> Path:
     return _save(draw_error_vs_runtime(results), path)
 
 
+#: The attainable slice's marker areas [pt^2]: the last member of a family drawn smallest, the first largest.
+SLICE_MARKER = (30.0, 190.0)
+
+
 def draw_attainable_slice(
     allocator_names: Sequence[str],
     *,
@@ -205,7 +209,9 @@ def draw_attainable_slice(
     direction u its boundary lies at radius 1 / t*(u): the curve is exact, no contouring needed. The
     ``demands`` test demands sit ``beyond`` times outside it; each allocator's achieved tau is drawn
     projected onto the plane (an allocator that turns the direction also leaves the plane). One panel
-    per allocator family, on the same axes, each with the boundary and the demands. ``bounds`` (lower,
+    per allocator family, on the same axes, each with the boundary and the demands; a family's members
+    are drawn from large to small markers (:data:`SLICE_MARKER`), so coinciding answers all show.
+    ``bounds`` (lower,
     upper) are the thrusters' (default the allocators', [-1, 1]): the set and every allocator use them.
     Allocators that cannot be built are left out.
     """
@@ -242,8 +248,11 @@ def draw_attainable_slice(
         axes.scatter(
             tests[:, i], tests[:, j], marker="x", color="k", s=40, label=f"demand ({beyond:g}x beyond)"
         )
-        for name in members:
-            axes.scatter(achieved[name][:, i], achieved[name][:, j], s=40, label=name, **styles[name])
+        # where members answer alike their points coincide: each drawn smaller than the one before,
+        # so every member's marker still shows as a ring around the next
+        sizes = np.linspace(SLICE_MARKER[1], SLICE_MARKER[0], len(members)) if len(members) > 1 else [40.0]
+        for name, size in zip(members, sizes, strict=True):
+            axes.scatter(achieved[name][:, i], achieved[name][:, j], s=size, label=name, **styles[name])
         axes.set_aspect("equal")
         axes.grid(True, alpha=0.3)
         axes.legend(fontsize="x-small", loc="center", framealpha=0.9)
