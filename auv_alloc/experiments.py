@@ -786,11 +786,12 @@ def _study_observations(study: pd.DataFrame) -> list[str]:
         )
         boxed = rows[rows["rate_box"] & (rows["allocator"] == "linf")]
         if len(boxed):
-            lines.append(
-                f"{scenario}: the rate box moves linf's max position error from "
-                f"{cell(best[best['allocator'] == 'linf']['max_position_cm'].iloc[0])} cm to "
-                f"{cell(boxed['max_position_cm'].iloc[0])} cm."
+            before = cell(best[best["allocator"] == "linf"]["max_position_cm"].iloc[0])
+            after = cell(boxed["max_position_cm"].iloc[0])
+            change = (
+                f"leaves it at {after} cm" if before == after else f"moves it from {before} cm to {after} cm"
             )
+            lines.append(f"{scenario}: linf's max position error: the rate box {change}.")
     return lines
 
 

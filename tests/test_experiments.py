@@ -225,3 +225,16 @@ def test_the_campaign_step_writes_its_summary_and_resumes_instead_of_rerunning(t
     assert text.startswith("## BlueROV2 Heavy campaign") and len(rows) == 2  # one per allocator cell
     assert all("ideal" in row for row in rows)
     assert "campaign-heavy/summary.md" in text
+
+
+def test_the_rate_box_sentence_says_leaves_when_the_error_did_not_change_at_three_digits():
+    def row(allocator, knowledge, box, position):
+        return {"scenario": "helix", "allocator": allocator, "fault_knowledge": knowledge, "rate_box": box,
+                "max_position_cm": position, "max_roll_deg": 0.1, "max_pitch_deg": 0.1}  # fmt: skip
+
+    same = pd.DataFrame([row("linf", "true", False, 0.06451), row("pinv", "none", False, 1.0),
+                         row("linf", "true", True, 0.06449)])  # fmt: skip
+    lines = experiments._study_observations(same)
+    assert lines[1] == "helix: linf's max position error: the rate box leaves it at 0.0645 cm."
+    moved = same.assign(max_position_cm=[0.0645, 1.0, 0.0712])
+    assert experiments._study_observations(moved)[1].endswith("moves it from 0.0645 cm to 0.0712 cm.")
