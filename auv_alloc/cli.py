@@ -512,7 +512,7 @@ def _bench_arguments(parser: argparse.ArgumentParser) -> None:
         "--all-cases",
         action="store_true",
         help="on your layouts the full case set, Odin's recipe with its 3^k demand grid (9984 cases on a "
-        "6 x 8; with every allocator, QPSO makes that about an hour on 2 busy cores)",
+        "6 x 8; with every allocator more than an hour on 2 busy cores, most of it QPSO)",
     )
     parser.add_argument("--no-plots", dest="plots", action="store_false", help="skip the figures")
     parser.add_argument("--out", metavar="DIR", required=True, help="results directory")
@@ -528,7 +528,8 @@ def _bench_arguments(parser: argparse.ArgumentParser) -> None:
 #: The cases of a layout of your own, unless ``--all-cases`` or ``--cases``: the fault patterns of
 #: ``benchmarks.cases`` (healthy, each thruster dead, 4 random partial faults), each with these demands.
 #: A choice: the 3^k grid of Odin's recipe is 728 demands per fault on 6 DOFs, and QPSO (``qpso`` and
-#: ``hybrid``, tens of ms a call on 8 thrusters) makes that set take an hour; these take a minute.
+#: ``hybrid``, tens of ms a call on 8 thrusters) makes that set take more than an hour on 2 busy cores;
+#: this one took 78 s there (docs/your-vehicle.md).
 OWN_CASES: dict[str, int] = {"random_demands": 10, "boundary": 5}
 #: The demand kinds of :data:`OWN_CASES` (the grid left out).
 OWN_KINDS: tuple[str, ...] = ("random", "boundary", "beyond")
