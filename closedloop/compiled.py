@@ -13,15 +13,34 @@ argument conversion): a few microseconds a call. The RK4 step is :func:`plant.in
 itself, written over SX. They agree with the numpy right-hand side to rounding (``tests/test_compiled.py``:
 1e-12 relative on random states); a run through them agrees with the numpy model's run to 1e-9 relative.
 
+**Machine code.** CasADi evaluates an SX Function on its virtual machine, one instruction per operation
+(the Heavy's RK4 step is about a thousand). Where a C compiler is at hand (``$CC``, else ``cc``), each
+Function is also written out as C by CasADi's own ``CodeGenerator``, compiled once into a shared library
+and loaded with ``casadi.external`` (:func:`machine_code`): the same operations in the same order, an order of
+magnitude fewer cycles a call. The C is compiled with ``-O2 -ffp-contract=off`` (no fused
+multiply-adds, no ``-ffast-math``: IEEE arithmetic, one rounding per operation as on the virtual
+machine), so the results are the virtual machine's to the bit (``tests/test_compiled.py``). The
+libraries are cached on disk under the SHA-256 of their C source and flags, in ``$AUV_ALLOC_CACHE`` or
+else ``$XDG_CACHE_HOME/auv-alloc`` (``~/.cache/auv-alloc``), so a model is compiled once per machine;
+a library is written to a temporary file and renamed into place, so parallel runs never load a half
+written one. Without a compiler, or if compiling fails, the virtual machine runs, with the same numbers
+(:attr:`CompiledModel.native` says which).
+
 Without the optional ``casadi`` extra the model falls back to the vehicle's numpy ``rhs``, RK4 over it
 and :meth:`~plant.vehicles.Vehicle.jacobian`.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
 from collections.abc import Callable
 from dataclasses import replace
 from functools import cached_property
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -37,26 +56,84 @@ from plant.vehicles import Vehicle
 STILL_WATER = Water()
 
 
-class _InPlace:
-    """A CasADi Function of dense vector arguments evaluated through its buffer into one dense output."""
+#: The C compiler's flags for :func:`machine_code`: optimised, but IEEE arithmetic with one rounding per
+#: operation (no fused multiply-add contraction, no fast-math), as CasADi's virtual machine computes.
+NATIVE_FLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
+#: The libraries loaded in this process, by file: each is loaded once.
+_LOADED: dict[Path, Any] = {}
 
-    def __init__(self, function: Any, sizes: tuple[int, ...], shape: tuple[int, ...]) -> None:
-        self._arguments = [np.zeros(size) for size in sizes]
+
+def cache_directory() -> Path:
+    """Where :func:`machine_code` keeps its libraries: ``$AUV_ALLOC_CACHE``, else
+    ``$XDG_CACHE_HOME/auv-alloc`` (``~/.cache/auv-alloc``)."""
+    chosen = os.environ.get("AUV_ALLOC_CACHE")
+    if chosen:
+        return Path(chosen)
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "auv-alloc"
+
+
+def machine_code(function: Any) -> Any:
+    """``function`` (a CasADi Function) as machine code: its C from CasADi's ``CodeGenerator``, compiled
+    into a shared library cached on disk under the hash of that C and the flags (module docstring), and
+    loaded with ``casadi.external``. The same Function on CasADi's virtual machine where no C compiler
+    is found or compiling fails: the same numbers, slower."""
+    ca = casadi()
+    compiler = shutil.which(os.environ.get("CC", "cc"))
+    if compiler is None:
+        return function
+    name = function.name()
+    generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    generator.add(function)
+    source = generator.dump()
+    key = hashlib.sha256("\0".join((source, compiler, *NATIVE_FLAGS)).encode()).hexdigest()[:24]
+    library = cache_directory() / f"{name}-{key}.so"
+    if library not in _LOADED:
+        try:
+            if not library.exists():
+                _compile(compiler, source, library)
+            _LOADED[library] = ca.external(name, str(library))
+        except (OSError, subprocess.CalledProcessError, RuntimeError):
+            return function
+    return _LOADED[library]
+
+
+def _compile(compiler: str, source: str, library: Path) -> None:
+    """Compile ``source`` into ``library`` through a temporary file renamed into place (atomic)."""
+    library.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=library.parent) as work:
+        c_file, built = Path(work) / f"{library.stem}.c", Path(work) / library.name
+        c_file.write_text(source)
+        subprocess.run(
+            [compiler, *NATIVE_FLAGS, str(c_file), "-o", str(built)],
+            check=True,
+            capture_output=True,
+            timeout=300,
+        )
+        os.replace(built, library)
+
+
+class _InPlace:
+    """A CasADi Function of (state, tau), dense vectors, evaluated through its buffer into one dense
+    output."""
+
+    def __init__(self, function: Any, sizes: tuple[int, int], shape: tuple[int, ...]) -> None:
+        self._state, self._tau = np.zeros(sizes[0]), np.zeros(sizes[1])
         self._result = np.zeros(int(np.prod(shape)))
-        self._shape = shape
+        # CasADi writes column-major: a matrix result is read as the transpose of its (columns, rows)
+        self._matrix = shape[::-1] if len(shape) == 2 else None
         buffer, self._trigger = function.buffer()
-        for i, argument in enumerate(self._arguments):
-            buffer.set_arg(i, argument.data)
+        buffer.set_arg(0, self._state.data)
+        buffer.set_arg(1, self._tau.data)
         buffer.set_res(0, self._result.data)
         self._buffer = buffer  # keeps the buffer (and the views into our arrays) alive
 
-    def __call__(self, *arguments: np.ndarray) -> np.ndarray:
-        for target, value in zip(self._arguments, arguments, strict=True):
-            target[:] = value
+    def __call__(self, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        self._state[:] = state
+        self._tau[:] = tau
         self._trigger()
-        if len(self._shape) == 1:
+        if self._matrix is None:
             return self._result.copy()
-        return self._result.reshape(self._shape[::-1]).T.copy()  # CasADi writes column-major
+        return self._result.reshape(self._matrix).T.copy()
 
 
 class CompiledModel:
@@ -81,15 +158,26 @@ class CompiledModel:
         own ``current`` is ignored (the state's last two entries are the current). The plant steps
         through this (:class:`closedloop.real_plant.ConditionedPlant`), the observer with still water's
         defaults.
+    native : bool
+        Run the CasADi Functions as machine code (:func:`machine_code`, module docstring) rather than
+        on CasADi's virtual machine: the same numbers. Once the functions are built (on first use),
+        ``native`` says whether they are machine code (False where no compiler worked).
     """
 
     def __init__(
-        self, vehicle: Vehicle, dt: float, *, current: bool = False, water: Water = STILL_WATER
+        self,
+        vehicle: Vehicle,
+        dt: float,
+        *,
+        current: bool = False,
+        water: Water = STILL_WATER,
+        native: bool = True,
     ) -> None:
         self.vehicle = vehicle
         self.dt = float(dt)
         self.current = current
         self.water = water
+        self.native = native
         self._pitch = vehicle.dofs == 6
 
     @cached_property
@@ -132,10 +220,18 @@ class CompiledModel:
         derivative = f(model[:n], tau)
         following = rk4_step(lambda s: f(s, tau), model[:n], self.dt)
         jacobian = ca.densify(ca.jacobian(derivative, model))
+        functions = (
+            ca.Function("rhs", [model, tau], [derivative]),
+            ca.Function("rk4", [model, tau], [following]),
+            ca.Function("jacobian", [model, tau], [jacobian]),
+        )
+        if self.native:
+            functions = tuple(machine_code(function) for function in functions)
+            self.native = all(function.class_name() == "External" for function in functions)
         return (
-            _InPlace(ca.Function("rhs", [model, tau], [derivative]), (size, k), (n,)),
-            _InPlace(ca.Function("rk4", [model, tau], [following]), (size, k), (n,)),
-            _InPlace(ca.Function("jacobian", [model, tau], [jacobian]), (size, k), (n, size)),
+            _InPlace(functions[0], (size, k), (n,)),
+            _InPlace(functions[1], (size, k), (n,)),
+            _InPlace(functions[2], (size, k), (n, size)),
         )
 
     def _numpy_rhs(self, model: np.ndarray, tau: np.ndarray) -> np.ndarray:

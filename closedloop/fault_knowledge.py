@@ -142,9 +142,9 @@ class FaultKnowledge:
             estimate = self._estimator.update(time, state, thrust)
         else:
             return
-        self._current = np.array(estimate.weights)
-        self._confidence = np.array(estimate.confidence)
-        self._detections = tuple(estimate.detections)
+        self._current = estimate.weights  # read-only arrays, new at every update: kept without a copy
+        self._confidence = estimate.confidence
+        self._detections = estimate.detections
 
     @property
     def confidence(self) -> np.ndarray:

@@ -229,10 +229,29 @@ class ThrusterFaultEstimator:
         if self._previous is not None:
             self._regress(nu, drift)
         self._previous = (nu.copy(), drift, command.copy())
-        confidence = np.clip(1.0 - self._floor * np.diag(self._inverse), 0.0, 1.0)
-        self._test(time, confidence)
+        s = self.settings
+        self._weights, confidence, self._above, raised, self._alarms = _health(
+            self._unclamped,
+            self._inverse,
+            self._floor,
+            self._above,
+            self._alarms,
+            s.detect_loss,
+            s.clear_loss,
+            s.min_confidence,
+            self._hold,
+        )
+        if raised.any():
+            self._detections += tuple(
+                Detection(int(i), float(time), float(self._weights[i])) for i in np.flatnonzero(raised)
+            )
+        # _health returns new arrays every step, so the estimate may hold them (read-only) uncopied
         return FaultEstimate(
-            time, _frozen(self._weights), _frozen(confidence), _frozen(self._alarms), self._detections
+            time,
+            _read_only(self._weights),
+            _read_only(confidence),
+            _read_only(self._alarms),
+            self._detections,
         )
 
     @property
@@ -264,26 +283,15 @@ class ThrusterFaultEstimator:
             self._forget,
             self._floor_matrix,
         )
-        self._weights = np.clip(self._unclamped, 0.0, 1.0)
-
-    def _test(self, time: float, confidence: np.ndarray) -> None:
-        s = self.settings
-        loss = 1.0 - self._weights
-        excited = confidence >= s.min_confidence
-        self._above = np.where(excited & (loss > s.detect_loss), self._above + 1, 0)
-        raised = ~self._alarms & (self._above > self._hold)
-        cleared = self._alarms & excited & (loss < s.clear_loss)
-        if raised.any():
-            self._detections += tuple(
-                Detection(int(i), float(time), float(self._weights[i])) for i in np.flatnonzero(raised)
-            )
-        self._alarms = (self._alarms | raised) & ~cleared
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
-    copy = np.array(array)
-    copy.setflags(write=False)
-    return copy
+    return _read_only(np.array(array))
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
 
 
 def _recursion(
@@ -315,7 +323,32 @@ def _recursion(
     return residual, regressor, information, inverse, unclamped
 
 
+def _health(
+    unclamped: np.ndarray,
+    inverse: np.ndarray,
+    floor: np.ndarray,
+    above: np.ndarray,
+    alarms: np.ndarray,
+    detect_loss: float,
+    clear_loss: float,
+    min_confidence: float,
+    hold: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The module docstring's w_hat = clip(theta, 0, 1), confidence 1 - delta_i (Lambda^-1)_ii and detection
+    test: (w_hat, confidence, steps above detect_loss, alarms raised now, alarms after this step), every
+    one a new array. Plain numpy, compiled by numba when it is installed."""
+    weights = np.clip(unclamped, 0.0, 1.0)
+    confidence = np.clip(1.0 - floor * np.diag(inverse), 0.0, 1.0)
+    loss = 1.0 - weights
+    excited = confidence >= min_confidence
+    above = np.where(excited & (loss > detect_loss), above + 1, 0)
+    raised = ~alarms & (above > hold)
+    cleared = alarms & excited & (loss < clear_loss)
+    return weights, confidence, above, raised, (alarms | raised) & ~cleared
+
+
 if importlib.util.find_spec("numba") is not None:  # the optional extra: the same arithmetic, compiled
     import numba
 
     _recursion = numba.njit(cache=True)(_recursion)
+    _health = numba.njit(cache=True)(_health)

@@ -225,9 +225,11 @@ class StateEstimate:
 
 @dataclass
 class _Reading:
-    """A reading filed in the history, with the gate's decision once it has been taken."""
+    """A reading filed in the history, its R = diag(``variance``), and the gate's decision once it has
+    been taken."""
 
     measurement: Measurement
+    variance: np.ndarray
     accepted: bool | None = None
 
 
@@ -346,10 +348,13 @@ class ExtendedKalmanFilter:
 
     @property
     def estimate(self) -> StateEstimate:
-        """x_{k|k} and P_{k|k} given every reading processed so far."""
+        """x_{k|k} and P_{k|k} given every reading processed so far.
+
+        Its arrays are read-only views: the filter never writes into an x or P it has made (every
+        predict and correct makes new ones), so an estimate keeps its values."""
         n, m = self._n, self._model
-        state, covariance = self._x[:n].copy(), self._p[:n, :n].copy()
-        bias, parameters = self._x[m:].copy(), self._x[n:m].copy()
+        state, covariance = self._x[:n], self._p[:n, :n]
+        bias, parameters = self._x[m:], self._x[n:m]
         for array in (state, covariance, bias, parameters):
             array.setflags(write=False)
         return StateEstimate(self.time, state, covariance, bias, parameters)
@@ -364,7 +369,8 @@ class ExtendedKalmanFilter:
         readings = list(measurements)
         steps = [self._index(measurement) for measurement in readings]  # all checked before any is used
         for j, measurement in zip(steps, readings, strict=True):
-            self._history[j - self._step - 1].readings.append(_Reading(measurement))
+            filed = _Reading(measurement, np.square(measurement.std))
+            self._history[j - self._step - 1].readings.append(filed)
         if steps:
             self._recompute(min(steps))
         return self.estimate
@@ -401,11 +407,12 @@ class ExtendedKalmanFilter:
 
     def _recompute(self, first: int) -> None:
         """Re-run the filter from step ``first``'s prior to now (the recalculation method)."""
-        start = first - self._step - 1
-        steps = list(self._history)[start:]
-        x, p = steps[0].prior
-        for i, step in enumerate(steps):
-            if i > 0:
+        history = self._history
+        start = len(history) + first - self._step - 1
+        x, p = history[start].prior
+        for i in range(start, len(history)):
+            step = history[i]
+            if i > start:
                 step.prior = (x, p)
             for reading in step.readings:
                 x, p = self._update(x, p, reading)
@@ -432,10 +439,9 @@ class ExtendedKalmanFilter:
     def _update(self, x: np.ndarray, p: np.ndarray, reading: _Reading) -> tuple[np.ndarray, np.ndarray]:
         measurement = reading.measurement
         h, wrapped = self._selection(measurement.sensor, measurement.indices)
-        variance = np.square(measurement.std)
-        x_next, p_next, distance = _corrected(x, p, h, measurement.values, variance, wrapped)
+        x_next, p_next, distance = _corrected(x, p, h, measurement.values, reading.variance, wrapped)
         if reading.accepted is None:
-            reading.accepted = self._gate(measurement.sensor, distance, variance.size)
+            reading.accepted = self._gate(measurement.sensor, distance, reading.variance.size)
         return (x_next, p_next) if reading.accepted else (x, p)
 
     def _selection(self, sensor: str, indices: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:

@@ -73,6 +73,19 @@ class Measurement:
             object.__setattr__(self, name, array)
 
     @classmethod
+    def _of_sensor(
+        cls, time: float, indices: tuple[int, ...], values: np.ndarray, std: np.ndarray, sensor: str
+    ) -> Measurement:
+        """A reading a :class:`SensorSuite` takes itself: ``indices`` a tuple of distinct ints, ``values``
+        a new float array of finite values and ``std`` a read-only array of positive ones, as its
+        channel guarantees, so the checks of ``__post_init__`` (kept for readings given by a user) are
+        skipped; ``values`` is made read-only in place."""
+        values.setflags(write=False)
+        reading = object.__new__(cls)
+        reading.__dict__.update(time=time, indices=indices, values=values, std=std, sensor=sensor)
+        return reading
+
+    @classmethod
     def of_state(
         cls,
         time: float,
@@ -192,7 +205,10 @@ class _Channel:
         kept = [j for j, c in enumerate(sensor.measures) if c in names]
         self.sensor = sensor
         self.indices = tuple(names.index(sensor.measures[j]) for j in kept)
+        self._rows = np.array(self.indices, dtype=int)
         self.noise = np.asarray(sensor.noise, dtype=float)[kept]
+        self.noise.setflags(write=False)  # every reading's std, shared
+        self._outlier_noise = self.noise * sensor.outlier_scale
         self.period = _steps(sensor.period, dt, f"Sensor {sensor.name!r}: period")
         self.delay = _steps(sensor.delay, dt, f"Sensor {sensor.name!r}: delay")
         self.walk = (
@@ -211,9 +227,11 @@ class _Channel:
         lost, wild = self.rng.random(2)
         if lost < self.sensor.dropout:
             return None
-        sigma = self.noise * (self.sensor.outlier_scale if wild < self.sensor.outlier else 1.0)
-        values = state[list(self.indices)] + self.bias + sigma * noise
-        return Measurement(step * dt, self.indices, values, self.noise, self.sensor.name)
+        sigma = self._outlier_noise if wild < self.sensor.outlier else self.noise
+        values = state[self._rows] + self.bias + sigma * noise
+        if not np.isfinite(values).all():  # the checking constructor says what is wrong
+            return Measurement(step * dt, self.indices, values, self.noise, self.sensor.name)
+        return Measurement._of_sensor(step * dt, self.indices, values, self.noise, self.sensor.name)
 
 
 class SensorSuite:

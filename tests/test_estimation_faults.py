@@ -279,3 +279,29 @@ def test_the_compiled_recursion_equals_its_numpy_source():
     )
     for got, want in zip(faults._recursion(*arguments), faults._recursion.py_func(*arguments), strict=True):
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+
+
+def test_the_compiled_health_test_equals_its_numpy_source():
+    """w_hat, confidence and the detection counters compiled by numba equal the numpy source."""
+    from estimation import faults
+
+    if not hasattr(faults._health, "py_func"):
+        pytest.skip("numba is not installed: only the numpy source runs")
+    rng = np.random.default_rng(12)
+    thrusters = 8
+    a = rng.standard_normal((thrusters, thrusters))
+    for trial in range(20):
+        arguments = (
+            rng.uniform(-0.2, 1.2, thrusters),
+            np.linalg.inv(a @ a.T + np.eye(thrusters)),
+            rng.uniform(0.1, 2.0, thrusters),
+            rng.integers(0, 30, thrusters),
+            rng.uniform(size=thrusters) < 0.5,
+            0.3,
+            0.15,
+            0.5,
+            20,
+        )
+        for got, want in zip(faults._health(*arguments), faults._health.py_func(*arguments), strict=True):
+            assert got.dtype == want.dtype, trial
+            np.testing.assert_array_equal(got, want)

@@ -160,3 +160,28 @@ def test_bad_sensors_measurements_and_suites_are_refused_with_the_input_named():
         Measurement.of_state(0.0)
     with pytest.raises(ValueError, match="std must be positive"):
         Measurement(0.0, (0,), [1.0], [0.0])
+
+
+def test_a_suites_readings_are_what_the_checking_constructor_would_build():
+    # the suite builds its own readings without re-checking them; they must be the same Measurements
+    ahrs = Sensor("ahrs", ("phi", "psi", "r"), (0.01, 0.03, 0.002), period=DT, bias_walk=(0.0, 0.0, 1e-3))
+    usbl = Sensor("usbl", ("x", "y"), (0.6, 0.6), period=0.5, delay=0.3, outlier=0.3)
+    suite = SensorSuite((ahrs, usbl), NAMES, DT, seed=6)
+    got = arrivals(suite, 120, state=np.linspace(-1.0, 1.0, 12))
+    assert {m.sensor for _, m in got} == {"ahrs", "usbl"}
+    for _, reading in got:
+        checked = Measurement(reading.time, reading.indices, reading.values, reading.std, reading.sensor)
+        assert type(reading.time) is float and reading.indices == checked.indices
+        assert all(type(i) is int for i in reading.indices)
+        np.testing.assert_array_equal(reading.values, checked.values)
+        np.testing.assert_array_equal(reading.std, checked.std)
+        for array in (reading.values, reading.std):
+            assert array.dtype == float and not array.flags.writeable
+
+
+def test_a_non_finite_state_is_refused_when_a_sensor_reads_it():
+    suite = SensorSuite((Sensor("gps", ("x", "y"), (0.1, 0.1), period=DT),), NAMES, DT, seed=0)
+    state = np.zeros(12)
+    state[1] = np.nan
+    with pytest.raises(ValueError, match=r"Measurement\.values must be 2 finite values"):
+        suite.readings(0, state)
