@@ -219,6 +219,13 @@ def against(tree: str, repeats: int = 3) -> pd.DataFrame:
     return table
 
 
+def _load(when: str) -> str:
+    """The machine's load average, printed with each table: CPU ratios from a loaded machine are noisier."""
+    one, five, fifteen = os.getloadavg()
+    cpus = os.cpu_count()
+    return f"load average {when} (1, 5, 15 min): {one:.2f}, {five:.2f}, {fifteen:.2f} on {cpus} CPUs"
+
+
 if __name__ == "__main__":
     with pd.option_context(
         "display.width",
@@ -231,13 +238,19 @@ if __name__ == "__main__":
         "{:.4g}".format,
     ):
         which = sys.argv[1:] or ["odin", "heavy"]
-        if which[0] == "against":
-            print(against(which[1]))
-        if "odin" in which:
-            print(closedloop_speed())
-        if "heavy" in which:
-            print(heavy_speed())
-        if "conditions" in which:
-            print(conditions_speed())
-        if "knowledge" in which:
-            print(knowledge_speed())
+        tables = {
+            "odin": closedloop_speed,
+            "heavy": heavy_speed,
+            "conditions": conditions_speed,
+            "knowledge": knowledge_speed,
+        }
+        for name in which:
+            if name == "against":
+                print(_load("before"))
+                print(against(which[which.index(name) + 1]))
+            elif name in tables:
+                print(_load("before"))
+                print(tables[name]())
+            else:
+                continue
+            print(_load("after"))

@@ -92,7 +92,7 @@ def machine_code(function: Any) -> Any:
             if not library.exists():
                 _compile(compiler, source, library)
             _LOADED[library] = ca.external(name, str(library))
-        except (OSError, subprocess.CalledProcessError, RuntimeError):
+        except (OSError, subprocess.SubprocessError, RuntimeError):
             return function
     return _LOADED[library]
 
