@@ -3,21 +3,21 @@
 The observer (:mod:`closedloop.navigation`) re-runs its model over the last d / dt steps whenever a
 late reading arrives (about 1.25 extra RK4 steps per control step under ``harbour``: the USBL's 0.3 s,
 the DVL's 50 ms and the depth sensor's 20 ms), linearises it once per step, and the fault estimator
-(:mod:`estimation.faults`) evaluates its drift once per step. In Python the Heavy's right-hand side
-costs about 45 us a call and the CasADi Jacobian, called as a Function with numpy arguments, about
-250 us (most of it the conversion of the arguments), so these model calls were most of the cost of a
-harbour run. :class:`CompiledModel` evaluates the same expressions (the vehicle's own
+(:mod:`estimation.faults`) evaluates its drift once per step. The Heavy's numpy right-hand side, and
+a CasADi Function called with numpy arguments (most of its cost the conversion of the arguments), made
+these model calls most of the cost of a harbour run (``python -m benchmarks.closedloop_speed
+conditions`` measures it). :class:`CompiledModel` evaluates the same expressions (the vehicle's own
 :meth:`plant.vehicles.Vehicle.casadi_rhs`, built from the same equations as its numpy ``rhs``, and
 CasADi's exact Jacobian of it) as CasADi SX Functions in place, through ``Function.buffer`` (no
-argument conversion): a few microseconds a call. The RK4 step is :func:`plant.integrators.rk4_step`
+argument conversion). The RK4 step is :func:`plant.integrators.rk4_step`
 itself, written over SX. They agree with the numpy right-hand side to rounding (``tests/test_compiled.py``:
 1e-12 relative on random states); a run through them agrees with the numpy model's run to 1e-9 relative.
 
 **Machine code.** CasADi evaluates an SX Function on its virtual machine, one instruction per operation
 (the Heavy's RK4 step is about a thousand). Where a C compiler is at hand (``$CC``, else ``cc``), each
 Function is also written out as C by CasADi's own ``CodeGenerator``, compiled once into a shared library
-and loaded with ``casadi.external`` (:func:`machine_code`): the same operations in the same order, an order of
-magnitude fewer cycles a call. The C is compiled with ``-O2 -ffp-contract=off`` (no fused
+and loaded with ``casadi.external`` (:func:`machine_code`): the same operations in the same order,
+without the interpreter's dispatch per operation. The C is compiled with ``-O2 -ffp-contract=off`` (no fused
 multiply-adds, no ``-ffast-math``: IEEE arithmetic, one rounding per operation as on the virtual
 machine), so the results are the virtual machine's to the bit (``tests/test_compiled.py``). The
 libraries are cached on disk under the SHA-256 of their C source and flags, in ``$AUV_ALLOC_CACHE`` or
