@@ -355,3 +355,19 @@ def test_the_compiled_correction_and_prediction_cores_equal_their_numpy_source()
             rtol=1e-12,
             atol=1e-12,
         )
+
+
+def test_an_estimate_keeps_its_values_while_the_filter_runs_on_and_cannot_be_written():
+    # estimates are read-only views of the filter's x and P, which it never writes in place
+    ekf = ExtendedKalmanFilter(ODIN_RHS, settings(max_delay=0.05), INITIAL_ERROR.copy())
+    first = ekf.correct([Measurement.of_state(0.0, eta=np.zeros(3), eta_std=POSITION_STD)])
+    kept = [first.state.copy(), first.covariance.copy(), first.bias.copy()]
+    for k in range(1, 20):
+        ekf.predict(generalised_force(thrust(k * DT), np.ones(4), ODIN))
+        late = Measurement.of_state((k - 3) * DT if k >= 3 else 0.0, nu=np.zeros(3), nu_std=VELOCITY_STD)
+        ekf.correct([late])  # late readings re-run the history from an earlier prior
+    for array, value in zip((first.state, first.covariance, first.bias), kept, strict=True):
+        np.testing.assert_array_equal(array, value)
+        with pytest.raises(ValueError, match="read-only"):
+            array[...] = 0.0
+    assert not np.array_equal(ekf.estimate.state, first.state)
