@@ -24,7 +24,7 @@ libraries are cached on disk under the SHA-256 of their C source and flags, in `
 else ``$XDG_CACHE_HOME/auv-alloc`` (``~/.cache/auv-alloc``), so a model is compiled once per machine;
 a library is written to a temporary file and renamed into place, so parallel runs never load a half
 written one. Without a compiler, or if compiling fails, the virtual machine runs, with the same numbers
-(:attr:`CompiledModel.native` says which).
+(``CompiledModel.native`` says which).
 
 Without the optional ``casadi`` extra the model falls back to the vehicle's numpy ``rhs``, RK4 over it
 and :meth:`~plant.vehicles.Vehicle.jacobian`.
