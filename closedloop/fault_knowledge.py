@@ -125,7 +125,7 @@ class FaultKnowledge:
             return self._true[step]
         if self.knowledge == "none":
             return np.ones(self._true.shape[1])
-        if np.max(np.abs(self._current - self._told)) > RECONFIGURE:
+        if np.abs(self._current - self._told).max() > RECONFIGURE:
             self._told = self._current
         return self._told
 

@@ -186,6 +186,7 @@ class ThrusterFaultEstimator:
             raise ValueError("no thruster produces any acceleration: the weights are unobservable")
         self._rhs = rhs
         self._dofs = dofs
+        self._state_shape = (2 * dofs,)
         self._gain = gain
         self._reach = reach[self._rows]
         self.settings = settings
@@ -219,7 +220,7 @@ class ThrusterFaultEstimator:
         """
         x = np.asarray(state, dtype=float)
         command = np.asarray(thrust, dtype=float)
-        if x.shape != (2 * self._dofs,) or command.shape != self._weights.shape:
+        if x.shape != self._state_shape or command.shape != self._weights.shape:
             raise ValueError(
                 f"state must have shape ({2 * self._dofs},) and thrust {self._weights.shape}, "
                 f"got {x.shape} and {command.shape}"
@@ -230,7 +231,7 @@ class ThrusterFaultEstimator:
             self._regress(nu, drift)
         self._previous = (nu.copy(), drift, command.copy())
         s = self.settings
-        self._weights, confidence, self._above, raised, self._alarms = _health(
+        self._weights, confidence, self._above, raised, any_raised, self._alarms = _health(
             self._unclamped,
             self._inverse,
             self._floor,
@@ -241,7 +242,7 @@ class ThrusterFaultEstimator:
             s.min_confidence,
             self._hold,
         )
-        if raised.any():
+        if any_raised:
             self._detections += tuple(
                 Detection(int(i), float(time), float(self._weights[i])) for i in np.flatnonzero(raised)
             )
@@ -268,9 +269,12 @@ class ThrusterFaultEstimator:
     def _regress(self, nu: np.ndarray, drift: np.ndarray) -> None:
         assert self._previous is not None  # update() regresses from the second sample on
         nu_old, drift_old, command = self._previous
-        acceleration = (nu - nu_old) / self.settings.dt - 0.5 * (drift + drift_old)
         self._residual, self._regressor, self._information, self._inverse, self._unclamped = _recursion(
-            acceleration,
+            nu,
+            nu_old,
+            drift,
+            drift_old,
+            self.settings.dt,
             command,
             self._residual,
             self._regressor,
@@ -295,7 +299,11 @@ def _read_only(array: np.ndarray) -> np.ndarray:
 
 
 def _recursion(
-    acceleration: np.ndarray,
+    nu: np.ndarray,
+    nu_old: np.ndarray,
+    drift: np.ndarray,
+    drift_old: np.ndarray,
+    dt: float,
     command: np.ndarray,
     residual: np.ndarray,
     regressor: np.ndarray,
@@ -309,9 +317,10 @@ def _recursion(
     floor: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One step of the module docstring's filtered regression and RLS: (r, Phi, Lambda, Lambda^-1, theta)
-    after the ``acceleration`` (the velocity increment less the drift) under ``command``; ``rows`` the DOFs
-    a thruster reaches, ``reach`` their normalisation, ``floor`` (1 - lambda) Delta. Plain numpy, compiled
-    by numba when it is installed."""
+    after the velocity went from ``nu_old`` to ``nu`` in ``dt`` with the drifts a0 ``drift_old`` and
+    ``drift`` under ``command``; ``rows`` the DOFs a thruster reaches, ``reach`` their normalisation,
+    ``floor`` (1 - lambda) Delta. Plain numpy, compiled by numba when it is installed."""
+    acceleration = (nu - nu_old) / dt - 0.5 * (drift + drift_old)
     residual = beta * residual + (1.0 - beta) * acceleration
     regressor = beta * regressor + (1.0 - beta) * (gain * command)
     y = residual[rows] / reach
@@ -333,10 +342,10 @@ def _health(
     clear_loss: float,
     min_confidence: float,
     hold: int,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool, np.ndarray]:
     """The module docstring's w_hat = clip(theta, 0, 1), confidence 1 - delta_i (Lambda^-1)_ii and detection
-    test: (w_hat, confidence, steps above detect_loss, alarms raised now, alarms after this step), every
-    one a new array. Plain numpy, compiled by numba when it is installed."""
+    test: (w_hat, confidence, steps above detect_loss, alarms raised now, whether any was, alarms after
+    this step), every array a new one. Plain numpy, compiled by numba when it is installed."""
     weights = np.clip(unclamped, 0.0, 1.0)
     confidence = np.clip(1.0 - floor * np.diag(inverse), 0.0, 1.0)
     loss = 1.0 - weights
@@ -344,7 +353,7 @@ def _health(
     above = np.where(excited & (loss > detect_loss), above + 1, 0)
     raised = ~alarms & (above > hold)
     cleared = alarms & excited & (loss < clear_loss)
-    return weights, confidence, above, raised, (alarms | raised) & ~cleared
+    return weights, confidence, above, raised, bool(raised.any()), (alarms | raised) & ~cleared
 
 
 if importlib.util.find_spec("numba") is not None:  # the optional extra: the same arithmetic, compiled

@@ -265,6 +265,10 @@ def test_the_compiled_recursion_equals_its_numpy_source():
     a = rng.standard_normal((thrusters, thrusters))
     arguments = (
         rng.standard_normal(dofs),
+        rng.standard_normal(dofs),
+        rng.standard_normal(dofs),
+        rng.standard_normal(dofs),
+        0.01,
         rng.uniform(-1.0, 1.0, thrusters),
         rng.standard_normal(dofs),
         rng.standard_normal((dofs, thrusters)),
@@ -303,5 +307,5 @@ def test_the_compiled_health_test_equals_its_numpy_source():
             20,
         )
         for got, want in zip(faults._health(*arguments), faults._health.py_func(*arguments), strict=True):
-            assert got.dtype == want.dtype, trial
+            assert np.asarray(got).dtype == np.asarray(want).dtype, trial
             np.testing.assert_array_equal(got, want)
