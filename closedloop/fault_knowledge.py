@@ -125,7 +125,7 @@ class FaultKnowledge:
             return self._true[step]
         if self.knowledge == "none":
             return np.ones(self._true.shape[1])
-        if np.max(np.abs(self._current - self._told)) > RECONFIGURE:
+        if np.abs(self._current - self._told).max() > RECONFIGURE:
             self._told = self._current
         return self._told
 
@@ -142,9 +142,9 @@ class FaultKnowledge:
             estimate = self._estimator.update(time, state, thrust)
         else:
             return
-        self._current = np.array(estimate.weights)
-        self._confidence = np.array(estimate.confidence)
-        self._detections = tuple(estimate.detections)
+        self._current = estimate.weights  # read-only arrays, new at every update: kept without a copy
+        self._confidence = estimate.confidence
+        self._detections = estimate.detections
 
     @property
     def confidence(self) -> np.ndarray:
