@@ -146,11 +146,16 @@ class TableMap:
 
     def solve_codes(self, demands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(thrust (N, m), codes (N,) int8) for finite rows (N, k): each row's :class:`Outcome` code, or
-        :data:`UNSAFE_CODE` where its thrust is not finite and within the bounds (see :func:`codes`)."""
+        :data:`UNSAFE_CODE` where its thrust is not finite and within the bounds (see :func:`codes`).
+
+        Compiled, a batch of at least as many rows as the tree has leaves goes through the plan's composed
+        tree (:meth:`allocators.kernel_numba.Compiled.tree`, built on the first such batch and kept: its
+        build costs about a row per leaf), others through the tables."""
         if self._kernel is not None and self._plan is not None:
-            flat = self._flat_maps
-            if flat is not None:
-                thrust, found, _ = _numba().composed_batch(*flat, self.lower, self.upper, demands)
+            composes = self._kernel.composes and demands.shape[0] >= self._kernel.tree_size[2]
+            tree = self._tree if composes else None
+            if tree is not None:
+                thrust, found, _ = self._kernel.tree_batch(tree, self.lower, self.upper, demands)
             else:
                 thrust, found, _ = self._kernel.batch(self._plan, self.weights, demands)
             return thrust, found
@@ -158,19 +163,11 @@ class TableMap:
         return thrust, codes(thrust, optimum, self.lower, self.upper)
 
     @cached_property
-    def _flat_maps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """(h transposed (k, P), 1 / d (2, P), M (2P, m, k)): level 0's unit normals, inverse offsets and
-        composed per-facet maps (:func:`kernel.composed`) where no plane is degenerate and the maps are
-        small, for the compiled batch (a scan and one product per row); derived on the first batch, not
-        per plan."""
-        flat = kernel.composed(self.structure.tables, self.offsets, self.weights, self.lower, self.upper)
-        if flat is None:
-            return None
-        t = self.structure.tables
-        p0, p1 = (int(v) for v in t.level_planes[0])
-        with np.errstate(divide="ignore"):
-            inverse = 1.0 / self.offsets[p0:p1].T
-        return np.ascontiguousarray(t.normal[p0:p1].T), np.ascontiguousarray(inverse), flat[1]
+    def _tree(self) -> kernel_numba.Tree | None:
+        """The composed tree of this plan for the compiled batch (derived on the first large batch, not
+        per plan)."""
+        assert self._kernel is not None and self._plan is not None
+        return self._kernel.tree(self._plan)
 
 
 def codes(thrust: np.ndarray, optimum: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:

@@ -8,17 +8,19 @@ kernel's, loop by loop, so the two agree to rounding (tests/test_kernel.py compa
 from __future__ import annotations
 
 import importlib.util
+import os
 import threading
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from functools import partial
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from allocators.kernel import UNSAFE_CODE, FlatTables
 from allocators.results import Outcome
 
-__all__ = ["AVAILABLE", "Compiled", "composed_batch", "extended", "pack", "plan_array"]
+__all__ = ["AVAILABLE", "Compiled", "Tree", "extended", "pack", "plan_array", "run_rows", "tree_size"]
 
 AVAILABLE = importlib.util.find_spec("numba") is not None
 
@@ -27,13 +29,12 @@ if AVAILABLE:
 
     _jit: Any = numba.njit(cache=True, nogil=True, error_model="numpy")
     _inline: Any = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-    _parallel: Any = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 else:  # pragma: no cover - exercised where numba is absent
 
     def _jit(function: Any) -> Any:
         return function
 
-    _inline = _parallel = _jit
+    _inline = _jit
 
 #: What the kernel returns for t* when the thrust it wrote failed its check (not finite, or outside
 #: [lower, upper]): the caller hands that demand to the safety net.
@@ -41,16 +42,6 @@ UNSAFE = -1.0
 #: Row codes written by the batch kernels: the :class:`allocators.results.Outcome` values of ``linf``'s
 #: two answers (beside :data:`allocators.kernel.UNSAFE_CODE` for a row whose thrust failed the check).
 OPTIMAL, DIRECTION_PRESERVED = int(Outcome.OPTIMAL), int(Outcome.DIRECTION_PRESERVED)
-#: Whether large batches are spread over numba's threads. Off by default, a measured choice: on the
-#: development machine (2 cores shared with other jobs, load 7-18) the threads made ``allocate_many``
-#: 3-8x slower in wall time and doubled its CPU time (benchmarks.speed: 1e4 rows on one thread against
-#: 1e5 rows on two, one run); on an idle multi-core machine set it True.
-PARALLEL = False
-#: Rows per block of the parallel batch kernel (and the fewest rows worth starting threads for).
-PARALLEL_BLOCK = 8192
-_PARALLEL_LOCK = threading.Lock()
-
-
 # Packed layout (one int64 and one float64 array, so that a call unboxes few arguments: numba's dispatch
 # costs ~0.1 us per argument). The int header holds sizes and the start of each table.
 (_K, _M, _L, _P, _LEVELS, _COLUMNS, _CHILD, _IN_PLANE) = range(8)
@@ -422,7 +413,7 @@ def _many(
         optimum[row] = _one(ints, floats, plan, weights, use_offsets, demands, out, row, x, residual, scores)
 
 
-@_inline
+@_jit
 def _rows(
     ints: np.ndarray,
     floats: np.ndarray,
@@ -435,9 +426,9 @@ def _rows(
     first: int,
     end: int,
 ) -> int:  # pragma: no cover - compiled
-    """Rows first..end-1: thrust into ``out``, each row's code into ``codes`` (:data:`OPTIMAL`,
-    :data:`DIRECTION_PRESERVED` for t* > 1, :data:`UNSAFE_CODE` where the thrust failed the check);
-    returns how many failed."""
+    """Rows first..end-1 over the tables: thrust into ``out``, each row's code into ``codes``
+    (:data:`OPTIMAL`, :data:`DIRECTION_PRESERVED` for t* > 1, :data:`UNSAFE_CODE` where the thrust failed
+    the check); returns how many failed."""
     x, residual, scores = np.empty(demands.shape[1]), np.empty(demands.shape[1]), np.empty(ints[_BUFFER])
     failed = 0
     for row in range(first, end):
@@ -450,47 +441,149 @@ def _rows(
     return failed
 
 
+# ------------------------------------------------------------------------------------ the composed tree
+#
+# For one weight vector every facet's thrust is linear in the (scaled) demand x, at every nesting level:
+# a level is reached from x by a linear map L (r x k), its planes score (+-h L / d) . x, and a leaf's
+# thrust is M x (kernel.LazyMap's composition, built here in full and compiled). A batch then costs, per
+# row, the root's scores (vectorised over a block of rows), one short scan per nested level on its way
+# down, and one product M x.
+
+#: Rows whose root scores are computed together (the loops over them are what the compiler vectorises).
+TREE_BLOCK = 64
+#: The composed tree is built only up to this many map entries (leaves x k x m, 8 bytes each): the Heavy's
+#: 3,744 leaves hold 180k; ArduSub's 90-degree frame (26,064 leaves, 1.25M) stays on the tables kernel.
+TREE_ENTRIES = 1_000_000
+
+
+def tree_size(tables: FlatTables) -> tuple[int, int, int]:
+    """(nodes, planes, leaves) of the composed tree of the tables, every subtree counted (a plan's tree
+    skips those under planes that are no facet: these are upper bounds), plus the shared zero leaf."""
+    known: dict[int, tuple[int, int, int]] = {}
+
+    def count(level: int) -> tuple[int, int, int]:
+        if level not in known:
+            p0, p1 = (int(v) for v in tables.level_planes[level])
+            nodes, planes, leaves = 1, p1 - p0, 0
+            for p in range(p0, p1):
+                link = int(tables.child[p])
+                if link < 0:
+                    leaves += 2
+                else:
+                    sub = count(link)
+                    nodes, planes, leaves = nodes + 2 * sub[0], planes + 2 * sub[1], leaves + 2 * sub[2]
+            known[level] = (nodes, planes, leaves)
+        return known[level]
+
+    nodes, planes, leaves = count(0)
+    return nodes, planes, leaves + 1
+
+
 @_jit
-def _batch(
-    ints: np.ndarray,
-    floats: np.ndarray,
-    plan: np.ndarray,
-    weights: np.ndarray,
-    use_offsets: bool,
-    demands: np.ndarray,
-    out: np.ndarray,
-    codes: np.ndarray,
-) -> int:  # pragma: no cover - compiled
-    """:func:`_rows` over every row, on this thread."""
-    return _rows(ints, floats, plan, weights, use_offsets, demands, out, codes, 0, demands.shape[0])
+def _compose(
+    ints: np.ndarray, floats: np.ndarray, plan: np.ndarray, nodes: int, planes: int, leaves: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """The composed tree of the plan (``plan`` with offsets and weights), breadth first from the root:
+    (first (nodes + 1,) each node's first plane, child (planes, 2) each facet's node, or -1 - leaf,
+    normals (planes, k) the rows h L, inverse (planes, 2) 1 / d(+h) and 1 / d(-h), maps (leaves, k, m)
+    each leaf's thrust map transposed). Leaf 0 is zero: the facets of planes that are no facet of the live
+    zonotope (they score 0 and never win) point at it instead of a subtree."""
+    k, m, count_planes = ints[_K], ints[_M], ints[_P]
+    o_levels, o_columns, o_child, o_in = ints[_LEVELS], ints[_COLUMNS], ints[_CHILD], ints[_IN_PLANE]
+    o_vec, o_normal, o_proj, o_solve = ints[_VECTORS], ints[_NORMAL], ints[_PROJECTION], ints[_SOLVE]
+    weights = plan[plan.shape[0] - m :]
+    first = np.zeros(nodes + 1, dtype=np.int64)
+    child = np.full((planes, 2), -1, dtype=np.int64)
+    normals = np.zeros((planes, k))
+    inverse = np.zeros((planes, 2))
+    maps = np.zeros((leaves, k, m))
+    level_of = np.zeros(nodes, dtype=np.int64)
+    linear = np.zeros((nodes, k, k))  # x -> the node's demand (r x k)
+    base = np.zeros((nodes, k, m))  # the thrust of the columns fixed above, as a map of x (transposed)
+    for i in range(k):
+        linear[0, i, i] = 1.0
+    score, c = np.empty(k), np.empty(k)
+    residual, full = np.empty((k, k)), np.empty((k, m))
+    count, used, leaf = 1, 0, 1
+    node = 0
+    while node < count:
+        level = level_of[node]
+        at = o_levels + _LEVEL_FIELDS * level
+        r, p0, p1, c0, c1 = ints[at], ints[at + 1], ints[at + 2], ints[at + 3], ints[at + 4]
+        n = c1 - c0
+        first[node] = used
+        for p in range(p0, p1):
+            q = used
+            used += 1
+            for i in range(k):
+                value = 0.0
+                for a in range(r):
+                    value += floats[o_normal + k * p + a] * linear[node, a, i]
+                normals[q, i] = value
+            inverse[q, 0] = plan[2 * m + count_planes + p]
+            inverse[q, 1] = plan[2 * m + 2 * count_planes + p]
+            if plan[2 * m + p] == 0.0:
+                continue  # no facet: both sides keep the zero leaf
+            for side in range(2):
+                sign = 1.0 - 2.0 * side
+                for i in range(k):
+                    score[i] = sign * normals[q, i] * inverse[q, side]  # t of this facet, a row on x
+                full[:, :] = base[node]
+                for a in range(r):
+                    c[a] = 0.0
+                for j in range(n):
+                    column = ints[o_columns + c0 + j]
+                    wj = weights[column]
+                    if ints[o_in + m * p + j] or wj <= 0.0:
+                        continue
+                    rising = sign * floats[o_proj + m * p + j] > 0.0
+                    bound = plan[m + column] if rising else plan[column]
+                    for i in range(k):
+                        full[i, column] += bound * score[i]
+                    for a in range(r):
+                        c[a] += bound * wj * floats[o_vec + k * (c0 + j) + a]
+                for a in range(r):
+                    for i in range(k):
+                        residual[a, i] = linear[node, a, i] - c[a] * score[i]
+                matrix = o_solve + k * k * p
+                link = ints[o_child + p]
+                if link < 0:
+                    row = 0
+                    for j in range(n):
+                        if not ints[o_in + m * p + j]:
+                            continue
+                        column = ints[o_columns + c0 + j]
+                        for i in range(k):
+                            value = 0.0
+                            for a in range(r):
+                                value += floats[matrix + k * row + a] * residual[a, i]
+                            full[i, column] += value / weights[column]
+                        row += 1
+                    maps[leaf] = full
+                    child[q, side] = -1 - leaf
+                    leaf += 1
+                else:
+                    level_of[count] = link
+                    for b in range(r - 1):
+                        for i in range(k):
+                            value = 0.0
+                            for a in range(r):
+                                value += floats[matrix + k * b + a] * residual[a, i]
+                            linear[count, b, i] = value
+                    base[count] = full
+                    child[q, side] = count
+                    count += 1
+        node += 1
+    first[count] = used
+    return first[: count + 1], child[:used], normals[:used], inverse[:used], maps[:leaf]
 
 
-@_parallel
-def _batch_parallel(
-    ints: np.ndarray,
-    floats: np.ndarray,
-    plan: np.ndarray,
-    weights: np.ndarray,
-    use_offsets: bool,
-    demands: np.ndarray,
-    out: np.ndarray,
-    codes: np.ndarray,
-) -> int:  # pragma: no cover - compiled
-    """:func:`_batch` with blocks of :data:`PARALLEL_BLOCK` rows spread over numba's threads. Rows are
-    independent and each is computed by the same code, so the answer does not depend on the threads."""
-    rows = demands.shape[0]
-    blocks = (rows + PARALLEL_BLOCK - 1) // PARALLEL_BLOCK
-    failed = np.zeros(blocks, dtype=np.int64)
-    for block in numba.prange(blocks):
-        first = block * PARALLEL_BLOCK
-        end = min(first + PARALLEL_BLOCK, rows)
-        failed[block] = _rows(ints, floats, plan, weights, use_offsets, demands, out, codes, first, end)
-    return int(failed.sum())
-
-
-@_inline
-def _composed_rows(
+@_jit
+def _tree_rows(
+    first: np.ndarray,
+    child: np.ndarray,
     normals: np.ndarray,
+    root: np.ndarray,
     inverse: np.ndarray,
     maps: np.ndarray,
     lower: np.ndarray,
@@ -498,130 +591,138 @@ def _composed_rows(
     demands: np.ndarray,
     out: np.ndarray,
     codes: np.ndarray,
-    first: int,
+    start: int,
     end: int,
 ) -> int:  # pragma: no cover - compiled
-    """:func:`_rows` over the composed per-facet maps of a flat level 0 (kernel.composed): ``normals``
-    (k, P) the planes' unit normals transposed, ``inverse`` (2, P) 1 / d(+h) and 1 / d(-h), ``maps``
-    (2P, m, k) the thrust map of facet 2p (+h) and 2p + 1 (-h). The scores are the tables kernel's
-    (h.x times the inverse offset of the side with the sign of h.x), then T = M_f x, Durham-scaled and
-    clipped, then checked."""
-    k, count = normals.shape
-    m = maps.shape[1]
-    x, scores = np.empty(k), np.empty(count)
+    """:func:`_rows` over the composed tree (:func:`_compose`; ``root`` (k, P0) the root's normals
+    transposed). Per block of :data:`TREE_BLOCK` rows: the root's scores of every row, plane by plane
+    (the side of h with the sign of h.x wins, as in the tables kernel); then per row the scan of each
+    nested node on its way down, the leaf's T = M x, Durham-scaled, clipped and checked."""
+    k, count = root.shape
+    m = maps.shape[2]
+    xs = np.zeros((k, TREE_BLOCK))
+    peak, best = np.empty(TREE_BLOCK), np.empty(TREE_BLOCK)
+    facet = np.empty(TREE_BLOCK, dtype=np.int64)
+    s, x, thrust = np.empty(TREE_BLOCK), np.empty(k), np.empty(m)
     failed = 0
-    for row in range(first, end):
-        peak = 0.0
-        for i in range(k):
-            peak = max(peak, abs(demands[row, i]))
-        if peak == 0.0:
-            for j in range(m):
-                out[row, j] = 0.0
-            codes[row] = OPTIMAL
-            continue
-        for i in range(k):
-            x[i] = demands[row, i] / peak
-        for q in range(count):
-            scores[q] = 0.0
-        for i in range(k):
-            xi = x[i]
-            for q in range(count):
-                scores[q] += normals[i, q] * xi
-        for q in range(count):
-            value = scores[q]
-            scores[q] = value * inverse[0, q] if value >= 0.0 else -value * inverse[1, q]
-        best, plane = -np.inf, 0
-        for q in range(count):
-            if scores[q] > best:
-                best, plane = scores[q], q
-        value = 0.0
-        for i in range(k):  # h.x of the chosen plane again, summed in the same order
-            value += normals[i, plane] * x[i]
-        facet = 2 * plane + (0 if value >= 0.0 else 1)
-        factor = peak if peak * best <= 1.0 else 1.0 / best
-        safe = 0.0 <= best < np.inf
-        for j in range(m):
-            value = 0.0
+    for block in range(start, end, TREE_BLOCK):
+        rows = min(TREE_BLOCK, end - block)
+        for r in range(rows):
+            largest = 0.0
             for i in range(k):
-                value += maps[facet, j, i] * x[i]
-            value = min(max(value * factor, lower[j]), upper[j])
-            out[row, j] = value
-            safe &= lower[j] <= value <= upper[j]
-        if safe:
-            codes[row] = DIRECTION_PRESERVED if peak * best > 1.0 else OPTIMAL
-        else:
-            codes[row] = UNSAFE_CODE
-            failed += 1
+                largest = max(largest, abs(demands[block + r, i]))
+            peak[r] = largest
+            scale = 1.0 / largest if largest > 0.0 else 0.0
+            for i in range(k):
+                xs[i, r] = demands[block + r, i] * scale
+        for r in range(TREE_BLOCK):
+            best[r] = -np.inf
+            facet[r] = 0
+        for q in range(count):
+            plus, minus = inverse[q, 0], inverse[q, 1]
+            h = root[0, q]
+            for r in range(TREE_BLOCK):
+                s[r] = h * xs[0, r]
+            for i in range(1, k):
+                h = root[i, q]
+                for r in range(TREE_BLOCK):
+                    s[r] += h * xs[i, r]
+            for r in range(TREE_BLOCK):
+                up, down = s[r] * plus, -s[r] * minus
+                value = max(up, down)
+                side = 2 * q + (1 if down > up else 0)
+                better = value > best[r]
+                best[r] = value if better else best[r]
+                facet[r] = side if better else facet[r]
+        for r in range(rows):
+            row = block + r
+            if peak[r] == 0.0:
+                for j in range(m):
+                    out[row, j] = 0.0
+                codes[row] = OPTIMAL
+                continue
+            for i in range(k):
+                x[i] = xs[i, r]
+            link = child[facet[r] // 2, facet[r] % 2]
+            while link >= 0:  # a nested node: scan its planes
+                top, chosen = -np.inf, 0
+                for q in range(first[link], first[link + 1]):
+                    value = 0.0
+                    for i in range(k):
+                        value += normals[q, i] * x[i]
+                    up, down = value * inverse[q, 0], -value * inverse[q, 1]
+                    if up >= down:
+                        if up > top:
+                            top, chosen = up, 2 * q
+                    elif down > top:
+                        top, chosen = down, 2 * q + 1
+                link = child[chosen // 2, chosen % 2]
+            leaf = -1 - link
+            t = best[r]
+            factor = peak[r] if peak[r] * t <= 1.0 else 1.0 / t
+            for j in range(m):
+                thrust[j] = 0.0
+            for i in range(k):
+                xi = x[i]
+                for j in range(m):
+                    thrust[j] += maps[leaf, i, j] * xi
+            safe = 0.0 <= t < np.inf
+            for j in range(m):
+                value = min(max(thrust[j] * factor, lower[j]), upper[j])
+                out[row, j] = value
+                safe &= lower[j] <= value <= upper[j]  # NaN fails: the safety net's check, in the kernel
+            if safe:
+                codes[row] = DIRECTION_PRESERVED if peak[r] * t > 1.0 else OPTIMAL
+            else:
+                codes[row] = UNSAFE_CODE
+                failed += 1
     return failed
 
 
-@_jit
-def _composed_batch(
-    normals: np.ndarray,
-    inverse: np.ndarray,
-    maps: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    demands: np.ndarray,
-    out: np.ndarray,
-    codes: np.ndarray,
-) -> int:  # pragma: no cover - compiled
-    """:func:`_composed_rows` over every row, on this thread."""
-    return _composed_rows(normals, inverse, maps, lower, upper, demands, out, codes, 0, demands.shape[0])
+# ------------------------------------------------------------------------------------------ the driver
+
+#: Whether large batches are spread over threads (the kernels release the GIL). A measured choice, see
+#: :func:`threads`.
+PARALLEL = True
+#: Rows per chunk handed to a thread (and the fewest rows worth a second thread).
+CHUNK_ROWS = 65_536
+_POOL: list[ThreadPoolExecutor] = []
+_POOL_LOCK = threading.Lock()
 
 
-@_parallel
-def _composed_batch_parallel(
-    normals: np.ndarray,
-    inverse: np.ndarray,
-    maps: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    demands: np.ndarray,
-    out: np.ndarray,
-    codes: np.ndarray,
-) -> int:  # pragma: no cover - compiled
-    """:func:`_composed_batch` in blocks over numba's threads (as :func:`_batch_parallel`)."""
-    rows = demands.shape[0]
-    blocks = (rows + PARALLEL_BLOCK - 1) // PARALLEL_BLOCK
-    failed = np.zeros(blocks, dtype=np.int64)
-    for block in numba.prange(blocks):
-        first = block * PARALLEL_BLOCK
-        end = min(first + PARALLEL_BLOCK, rows)
-        failed[block] = _composed_rows(normals, inverse, maps, lower, upper, demands, out, codes, first, end)
-    return int(failed.sum())
+def threads() -> int:
+    """Threads for a large batch: the CPUs this process may run on, when :data:`PARALLEL`."""
+    return len(os.sched_getaffinity(0)) if PARALLEL and hasattr(os, "sched_getaffinity") else 1
 
 
-def _spread(serial: Any, parallel: Any, rows: int, *arguments: Any) -> int:
-    """``parallel(*arguments)`` for large batches when :data:`PARALLEL`, numba has threads and no other
-    call holds the parallel kernels (numba's default threading layer is not re-entrant), else
-    ``serial(*arguments)``; rows are independent and computed by the same code, so the answer is the same
-    either way."""
-    wanted = PARALLEL and rows >= 2 * PARALLEL_BLOCK and numba.get_num_threads() > 1
-    if wanted and _PARALLEL_LOCK.acquire(False):
-        try:
-            return int(parallel(*arguments))
-        finally:
-            _PARALLEL_LOCK.release()
-    return int(serial(*arguments))
+def _pool() -> ThreadPoolExecutor:
+    with _POOL_LOCK:
+        if not _POOL:
+            _POOL.append(ThreadPoolExecutor(max(threads(), 1), thread_name_prefix="auv-alloc-kernel"))
+        return _POOL[0]
 
 
-def composed_batch(
-    normals: np.ndarray,
-    inverse: np.ndarray,
-    maps: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    demands: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, int]:
-    """(thrust (N, m), codes (N,) int8, failed) for finite rows (N, k) over composed maps (see
-    :func:`_composed_rows`, C-contiguous arrays); codes as :meth:`Compiled.batch`."""
-    rows = demands.shape[0]
-    out = np.empty((rows, maps.shape[1]))
-    codes = np.empty(rows, dtype=np.int8)
-    x = np.ascontiguousarray(demands, dtype=float)
-    arguments = (normals, inverse, maps, lower, upper, x, out, codes)
-    return out, codes, _spread(_composed_batch, _composed_batch_parallel, rows, *arguments)
+def run_rows(kernel: Callable[..., int], arguments: tuple[Any, ...], rows: int) -> int:
+    """``kernel(*arguments, first, end)`` over rows 0..rows-1 (either row kernel: :func:`_rows` or
+    :func:`_tree_rows`), in chunks of :data:`CHUNK_ROWS` over :func:`threads` threads when there are at
+    least two chunks; returns how many rows failed their check. Rows are independent and each is computed
+    by the same code into its own row of the outputs, so the answer does not depend on the threads."""
+    if threads() < 2 or rows < 2 * CHUNK_ROWS:
+        return int(kernel(*arguments, 0, rows))
+    starts = range(0, rows, CHUNK_ROWS)
+    futures = [_pool().submit(kernel, *arguments, a, min(a + CHUNK_ROWS, rows)) for a in starts]
+    return sum(int(future.result()) for future in futures)
+
+
+class Tree(NamedTuple):
+    """A plan's composed tree (:func:`_compose`) and its root's normals transposed, for :func:`_tree_rows`."""
+
+    first: np.ndarray
+    child: np.ndarray
+    normals: np.ndarray
+    root: np.ndarray
+    inverse: np.ndarray
+    maps: np.ndarray
 
 
 @_jit
@@ -645,6 +746,11 @@ class Compiled:
     def __init__(self, tables: FlatTables, support: np.ndarray) -> None:
         self.ints, self.floats = pack(tables, support)
         self.thrusters = tables.thrusters
+        self.tree_size = tree_size(tables)
+        entries = self.tree_size[2] * tables.dofs * tables.thrusters
+        #: Whether a plan of these tables composes its tree for batches (the root is small enough to be
+        #: scanned, not walked, and the maps fit :data:`TREE_ENTRIES`).
+        self.composes = int(self.ints[_WALK]) == 0 and entries <= TREE_ENTRIES
 
     def bound(self, plan: np.ndarray) -> Callable[[np.ndarray, np.ndarray], float]:
         """The kernel with the plan's arrays bound (``plan`` with offsets and weights): ``bound(plan)(demand,
@@ -671,11 +777,31 @@ class Compiled:
         """(thrust (N, m), codes (N,) int8, failed): as :meth:`many`, with each row's outcome code
         (:data:`OPTIMAL`, :data:`DIRECTION_PRESERVED`, :data:`UNSAFE_CODE` where the thrust failed its
         check) and how many failed. ``demands`` must be finite (checked by the caller). Large batches are
-        spread over numba's threads (:func:`_spread`)."""
+        spread over threads (:func:`run_rows`)."""
         rows = demands.shape[0]
         out = np.empty((rows, self.thrusters))
         codes = np.empty(rows, dtype=np.int8)
         w = np.ascontiguousarray(weights, dtype=float).reshape(-1, self.thrusters)
         x = np.ascontiguousarray(demands, dtype=float)
         arguments = (self.ints, self.floats, plan, w, use_offsets, x, out, codes)
-        return out, codes, _spread(_batch, _batch_parallel, rows, *arguments)
+        return out, codes, run_rows(_rows, arguments, rows)
+
+    def tree(self, plan: np.ndarray) -> Tree | None:
+        """The plan's composed tree (``plan`` with offsets and weights), or None where it does not
+        compose (:attr:`composes`)."""
+        if not self.composes:
+            return None
+        first, child, normals, inverse, maps = _compose(self.ints, self.floats, plan, *self.tree_size)
+        root = np.ascontiguousarray(normals[first[0] : first[1]].T)
+        return Tree(first, child, normals, root, inverse, maps)
+
+    @staticmethod
+    def tree_batch(
+        tree: Tree, lower: np.ndarray, upper: np.ndarray, demands: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, int]:
+        """:meth:`batch` over a composed tree (:meth:`tree`), with the static bounds."""
+        rows = demands.shape[0]
+        out = np.empty((rows, tree.maps.shape[2]))
+        codes = np.empty(rows, dtype=np.int8)
+        x = np.ascontiguousarray(demands, dtype=float)
+        return out, codes, run_rows(_tree_rows, (*tree, lower, upper, x, out, codes), rows)

@@ -476,25 +476,63 @@ def test_a_batch_row_that_fails_the_check_is_answered_by_the_net_and_the_rest_ar
 
 
 @pytest.mark.skipif(not kernel_numba.AVAILABLE, reason="numba is not installed (the [numba] extra)")
-@pytest.mark.parametrize("name", ["odin", "generic-6x8", "heavy"])
+@pytest.mark.parametrize("name", ["odin", "generic-6x8", "heavy", "random-6x12"])
 def test_batches_spread_over_threads_equal_the_single_thread_kernel(name, monkeypatch):
-    """With PARALLEL, rows beyond 2 PARALLEL_BLOCK go to the parallel kernel (the composed one on flat
-    layouts): the same rows as the one-thread kernel, per-row weights too."""
-    monkeypatch.setattr(kernel_numba, "PARALLEL", True)
+    """With more than one thread, batches of at least two chunks are spread over them (the tree kernel on
+    odin, generic-6x8 and the Heavy, the walking tables kernel on random-6x12): the same rows as the
+    one-thread tables kernel, per-row weights too."""
+    monkeypatch.setattr(kernel_numba, "threads", lambda: 3)
+    monkeypatch.setattr(kernel_numba, "CHUNK_ROWS", 1000)
     b = LAYOUTS[name]
     weights, lower, upper = _case(b, 3)
     rng = np.random.default_rng(4)
-    rows = 2 * kernel_numba.PARALLEL_BLOCK + 17
+    rows = 5 * kernel_numba.CHUNK_ROWS + 17
     demands = _demands(b, weights, lower, upper, rng, rows)
     linf = allocators.create("linf", b, bounds=(lower, upper))
     table_map = linf.prepare(weights).map
+    calls = []
+    submit = kernel_numba.ThreadPoolExecutor.submit
+    monkeypatch.setattr(
+        kernel_numba.ThreadPoolExecutor, "submit", lambda pool, *a: calls.append(a[-1]) or submit(pool, *a)
+    )
     spread = linf.allocate_many(demands, weights)
+    assert len(calls) == 6 and calls[-1] == rows
     one, optimum = table_map.solve_many(demands)  # the one-thread tables kernel
     np.testing.assert_allclose(spread.thrust, one, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(spread.outcome, np.where(optimum > 1.0, 4, 0))
     per_row = rng.uniform(0.3, 1.0, size=(rows, b.shape[1]))
     many = linf.allocate_many(demands, per_row)
-    for row in range(0, rows, 4099):
+    for row in range(0, rows, 1009):
         np.testing.assert_allclose(
             many.thrust[row], linf.prepare(per_row[row]).thrust(demands[row]), atol=1e-12
         )
+
+
+@pytest.mark.skipif(not kernel_numba.AVAILABLE, reason="numba is not installed (the [numba] extra)")
+@pytest.mark.parametrize("name", sorted(LAYOUTS))
+def test_the_composed_tree_equals_the_numpy_kernel_with_dead_weights_and_asymmetric_bounds(name, monkeypatch):
+    """Batches of at least as many rows as the tree has leaves go through the plan's composed tree (every
+    layout but the walking random-6x12 and the 90-degree frame, whose maps exceed TREE_ENTRIES): the same
+    thrust and codes as the numpy kernel, zero rows and huge rows included."""
+    b = LAYOUTS[name]
+    structure = kernel.structure(b, -np.ones(b.shape[1]), np.ones(b.shape[1]))
+    compiled = kernel_numba.Compiled(structure.tables, structure.support)
+    assert compiled.composes == (name not in ("random-6x12", "vectored-6dof-90deg"))
+    rows = max(compiled.tree_size[2], 400)
+    for seed in (1, 2):  # seed 1 kills a thruster where that keeps every DOF
+        weights, lower, upper = _case(b, seed)
+        demands = _demands(b, weights, lower, upper, np.random.default_rng(seed), rows)
+        demands[0], demands[1] = 0.0, 1e200 * demands[2]
+        answers = {}
+        for compiled_path in (True, False):
+            monkeypatch.setattr(kernel_map, "COMPILED", compiled_path)
+            linf = allocators.create("linf", b, bounds=(lower, upper))
+            batch = linf.allocate_many(demands, weights)
+            answers[compiled_path] = batch.thrust, batch.outcome
+            if compiled_path:
+                table_map = linf._plans(weights).map  # the plan the batch used
+                assert (table_map.__dict__.get("_tree") is not None) == compiled.composes
+        np.testing.assert_allclose(answers[True][0], answers[False][0], atol=1e-12)
+        np.testing.assert_array_equal(answers[True][1], answers[False][1])
+        for row in range(0, rows, max(rows // 6, 1)):
+            _assert_exact(b, weights, lower, upper, demands[row], answers[True][0][row])
