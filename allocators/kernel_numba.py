@@ -141,13 +141,11 @@ def _score(
     ints: np.ndarray,
     floats: np.ndarray,
     plan: np.ndarray,
-    weights: np.ndarray,
-    w_row: int,
+    local: np.ndarray,
     use_offsets: bool,
     x: np.ndarray,
     p: int,
     r: int,
-    c0: int,
     n: int,
     best: float,
 ) -> tuple[float, float]:  # pragma: no cover - compiled
@@ -170,7 +168,7 @@ def _score(
     start = ints[_SUPPORT] + 2 * m * p + (0 if s >= 0.0 else m)
     d = 0.0
     for j in range(n):
-        d += floats[start + j] * weights[w_row, ints[ints[_COLUMNS] + c0 + j]]
+        d += floats[start + j] * local[j]
     return (side * s / d, side) if side * s > best * d else (-np.inf, side)
 
 
@@ -179,8 +177,7 @@ def _walk(
     ints: np.ndarray,
     floats: np.ndarray,
     plan: np.ndarray,
-    weights: np.ndarray,
-    w_row: int,
+    local: np.ndarray,
     use_offsets: bool,
     x: np.ndarray,
     residual: np.ndarray,
@@ -209,7 +206,7 @@ def _walk(
     chosen, sign, t = -1, 1.0, -np.inf
     for q in range(ints[_START_COUNT]):
         p = ints[ints[_STARTS] + q]
-        value, side = _score(ints, floats, plan, weights, w_row, use_offsets, x, p, r, c0, n, t)
+        value, side = _score(ints, floats, plan, local, use_offsets, x, p, r, n, t)
         if value > t:
             chosen, sign, t = p, side, value
     for _ in range(WALK_PIVOTS):
@@ -221,7 +218,7 @@ def _walk(
                 code |= 1 << j
                 continue
             column = ints[o_columns + c0 + j]
-            wj = weights[w_row, column]
+            wj = local[j]
             if wj > 0.0:
                 rising = sign * floats[o_proj + m * chosen + j] > 0.0
                 value = t * (plan[m + column] if rising else plan[column])
@@ -236,7 +233,7 @@ def _walk(
                 value = 0.0
                 for i in range(r):
                     value += floats[matrix + k * q + i] * residual[i]
-                value /= weights[w_row, column]
+                value /= local[j]
                 low, high = t * plan[column], t * plan[m + column]
                 excess = max(value - high, low - value) / max(high - low, 1e-300)
                 if excess > worst:
@@ -247,7 +244,7 @@ def _walk(
         ridge = code & ~(1 << leaving)
         best, target, target_sign = t, -1, 1.0
         for j in range(n):
-            if (code >> j) & 1 or weights[w_row, ints[o_columns + c0 + j]] <= 0.0:
+            if (code >> j) & 1 or local[j] <= 0.0:
                 continue
             wanted = ridge | (1 << j)
             lo, hi = 0, count
@@ -260,13 +257,19 @@ def _walk(
             if lo == count or ints[codes + lo] != wanted:
                 continue
             p = ints[code_planes + lo]
-            value, side = _score(ints, floats, plan, weights, w_row, use_offsets, x, p, r, c0, n, best)
+            value, side = _score(ints, floats, plan, local, use_offsets, x, p, r, n, best)
             if value > best:
                 best, target, target_sign = value, p, side
         if target < 0:
             break
         chosen, sign, t = target, target_sign, best
     return -1, 0.0, 0.0
+
+
+@_inline
+def _scratch(ints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """:func:`_one`'s scratch: (work (3, max(k, m)), scores (the scan buffer))."""
+    return np.empty((3, max(ints[_K], ints[_M]))), np.empty(ints[_BUFFER])
 
 
 @_inline
@@ -279,8 +282,7 @@ def _one(
     demands: np.ndarray,
     out: np.ndarray,
     row: int,
-    x: np.ndarray,
-    residual: np.ndarray,
+    work: np.ndarray,
     scores: np.ndarray,
 ) -> float:  # pragma: no cover - compiled
     """Fill ``out[row]`` with the thrust of ``demands[row]`` and return t* (see kernel.evaluate), or
@@ -288,9 +290,11 @@ def _one(
     here so that a checked call costs no second pass), or NaN for a non-finite demand.
 
     ``weights`` is (1, m) for weights shared by all rows, else (N, m); the plan's offsets are inverted
-    (1 / d, 0 for a plane that is no facet) so that a score is one product.
+    (1 / d, 0 for a plane that is no facet) so that a score is one product. ``work`` (3, max(k, m)) is
+    scratch: the level's demand, its residual and its columns' weights (gathered once per level).
     """
     w_row = row if weights.shape[0] > 1 else 0
+    x, residual, local = work[0], work[1], work[2]
     k, m, planes = ints[_K], ints[_M], ints[_P]
     o_levels, o_columns, o_child, o_in = ints[_LEVELS], ints[_COLUMNS], ints[_CHILD], ints[_IN_PLANE]
     o_vec, o_proj, o_solve = ints[_VECTORS], ints[_PROJECTION], ints[_SOLVE]
@@ -313,11 +317,13 @@ def _one(
         base = o_levels + _LEVEL_FIELDS * level
         r, p0, p1, c0, c1 = ints[base], ints[base + 1], ints[base + 2], ints[base + 3], ints[base + 4]
         n = c1 - c0
+        for j in range(n):
+            local[j] = weights[w_row, ints[o_columns + c0 + j]]
         best = -np.inf
         chosen = p0
         sign = 1.0
         if level == 0 and ints[_WALK] > 0:
-            walked, side, value = _walk(ints, floats, plan, weights, w_row, use_offsets, x, residual)
+            walked, side, value = _walk(ints, floats, plan, local, use_offsets, x, residual)
             if walked >= 0:
                 chosen, sign, best = walked, side, value
                 p1 = p0  # no scan
@@ -347,7 +353,7 @@ def _one(
             sign = 1.0 if value >= 0.0 else -1.0
             p1 = p0
         for p in range(p0, p1):
-            value, side = _score(ints, floats, plan, weights, w_row, use_offsets, x, p, r, c0, n, best)
+            value, side = _score(ints, floats, plan, local, use_offsets, x, p, r, n, best)
             if value > best:
                 best, chosen, sign = value, p, side
         t = best
@@ -359,7 +365,7 @@ def _one(
             if ints[o_in + m * chosen + j]:
                 continue
             column = ints[o_columns + c0 + j]
-            wj = weights[w_row, column]
+            wj = local[j]
             value = 0.0
             if wj > 0.0:
                 rising = sign * floats[o_proj + m * chosen + j] > 0.0
@@ -377,7 +383,7 @@ def _one(
                     value = 0.0
                     for i in range(r):
                         value += floats[matrix + k * q + i] * residual[i]
-                    out[row, column] = value / weights[w_row, column]
+                    out[row, column] = value / local[j]
                     q += 1
             break
         for q in range(r - 1):
@@ -407,10 +413,9 @@ def _many(
     optimum: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """Rows of ``demands`` (N, k); ``weights`` (1, m) shared or (N, m), one row per demand."""
-    k = demands.shape[1]
-    x, residual, scores = np.empty(k), np.empty(k), np.empty(ints[_BUFFER])
+    work, scores = _scratch(ints)
     for row in range(demands.shape[0]):
-        optimum[row] = _one(ints, floats, plan, weights, use_offsets, demands, out, row, x, residual, scores)
+        optimum[row] = _one(ints, floats, plan, weights, use_offsets, demands, out, row, work, scores)
 
 
 @_jit
@@ -429,10 +434,10 @@ def _rows(
     """Rows first..end-1 over the tables: thrust into ``out``, each row's code into ``codes``
     (:data:`OPTIMAL`, :data:`DIRECTION_PRESERVED` for t* > 1, :data:`UNSAFE_CODE` where the thrust failed
     the check); returns how many failed."""
-    x, residual, scores = np.empty(demands.shape[1]), np.empty(demands.shape[1]), np.empty(ints[_BUFFER])
+    work, scores = _scratch(ints)
     failed = 0
     for row in range(first, end):
-        t = _one(ints, floats, plan, weights, use_offsets, demands, out, row, x, residual, scores)
+        t = _one(ints, floats, plan, weights, use_offsets, demands, out, row, work, scores)
         if t >= 0.0:
             codes[row] = DIRECTION_PRESERVED if t > 1.0 else OPTIMAL
         else:  # UNSAFE, or NaN for a non-finite demand (callers pass checked demands)
@@ -651,11 +656,11 @@ def _tree_rows(
                     for i in range(k):
                         value += normals[q, i] * x[i]
                     up, down = value * inverse[q, 0], -value * inverse[q, 1]
-                    if up >= down:
-                        if up > top:
-                            top, chosen = up, 2 * q
-                    elif down > top:
-                        top, chosen = down, 2 * q + 1
+                    score = max(up, down)
+                    side = 2 * q + (1 if down > up else 0)
+                    better = score > top
+                    top = score if better else top
+                    chosen = side if better else chosen
                 link = child[chosen // 2, chosen % 2]
             leaf = -1 - link
             t = best[r]
@@ -681,13 +686,25 @@ def _tree_rows(
 
 # ------------------------------------------------------------------------------------------ the driver
 
-#: Whether large batches are spread over threads (the kernels release the GIL). A measured choice, see
-#: :func:`threads`.
+#: Whether large batches are spread over threads (the kernels release the GIL). Measured on the 2-core
+#: development machine at load 12-13 (other jobs on both cores): the same CPU time and wall time with
+#: and without threads at N = 1e6 (benchmarks.speed), so they cost nothing there; on idle cores they
+#: divide the wall time (not measured here). False: every batch on the calling thread.
 PARALLEL = True
 #: Rows per chunk handed to a thread (and the fewest rows worth a second thread).
 CHUNK_ROWS = 65_536
 _POOL: list[ThreadPoolExecutor] = []
-_POOL_LOCK = threading.Lock()
+_POOL_LOCK = [threading.Lock()]
+
+
+def _forget_pool() -> None:
+    """In a forked child: the parent's pool threads (and the lock's holder) do not exist there."""
+    _POOL.clear()
+    _POOL_LOCK[0] = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_pool)
 
 
 def threads() -> int:
@@ -696,9 +713,9 @@ def threads() -> int:
 
 
 def _pool() -> ThreadPoolExecutor:
-    with _POOL_LOCK:
+    with _POOL_LOCK[0]:
         if not _POOL:
-            _POOL.append(ThreadPoolExecutor(max(threads(), 1), thread_name_prefix="auv-alloc-kernel"))
+            _POOL.append(ThreadPoolExecutor(threads(), thread_name_prefix="auv-alloc-kernel"))
         return _POOL[0]
 
 
@@ -735,9 +752,9 @@ def _into(
     about a third of a call)."""
     k, m = ints[_K], ints[_M]
     weights = plan[plan.shape[0] - m :].reshape(1, m)
-    x, residual, scores = np.empty(k), np.empty(k), np.empty(ints[_BUFFER])
+    work, scores = _scratch(ints)
     demands = demand.reshape(1, k)
-    return _one(ints, floats, plan, weights, True, demands, out.reshape(1, m), 0, x, residual, scores)
+    return _one(ints, floats, plan, weights, True, demands, out.reshape(1, m), 0, work, scores)
 
 
 class Compiled:

@@ -7,6 +7,9 @@ the compiled kernel equal to the numpy one; and the linf defects of issue 16 as 
 
 from __future__ import annotations
 
+import os
+import signal
+
 import numpy as np
 import pytest
 
@@ -536,3 +539,21 @@ def test_the_composed_tree_equals_the_numpy_kernel_with_dead_weights_and_asymmet
         np.testing.assert_array_equal(answers[True][1], answers[False][1])
         for row in range(0, rows, max(rows // 6, 1)):
             _assert_exact(b, weights, lower, upper, demands[row], answers[True][0][row])
+
+
+@pytest.mark.skipif(not kernel_numba.AVAILABLE or not hasattr(os, "fork"), reason="numba and os.fork")
+def test_a_process_forked_after_a_threaded_batch_spreads_its_own_batches(monkeypatch):
+    """The pool's threads do not survive a fork: the child makes its own pool instead of waiting forever
+    on the parent's (the child is killed after 60 s if it hangs)."""
+    monkeypatch.setattr(kernel_numba, "threads", lambda: 2)
+    monkeypatch.setattr(kernel_numba, "CHUNK_ROWS", 1000)
+    linf = allocators.create("linf", ODIN)
+    demands = np.random.default_rng(8).uniform(-0.6, 0.6, size=(5000, 3))
+    expected = linf.allocate_many(demands).thrust
+    assert kernel_numba._POOL
+    child = os.fork()
+    if child == 0:  # pragma: no cover - the child process
+        signal.alarm(60)
+        os._exit(0 if np.allclose(linf.allocate_many(demands).thrust, expected, rtol=0, atol=1e-15) else 3)
+    _, status = os.waitpid(child, 0)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
