@@ -402,23 +402,6 @@ def _one(
 
 
 @_jit
-def _many(
-    ints: np.ndarray,
-    floats: np.ndarray,
-    plan: np.ndarray,
-    weights: np.ndarray,
-    use_offsets: bool,
-    demands: np.ndarray,
-    out: np.ndarray,
-    optimum: np.ndarray,
-) -> None:  # pragma: no cover - compiled
-    """Rows of ``demands`` (N, k); ``weights`` (1, m) shared or (N, m), one row per demand."""
-    work, scores = _scratch(ints)
-    for row in range(demands.shape[0]):
-        optimum[row] = _one(ints, floats, plan, weights, use_offsets, demands, out, row, work, scores)
-
-
-@_jit
 def _rows(
     ints: np.ndarray,
     floats: np.ndarray,
@@ -427,17 +410,20 @@ def _rows(
     use_offsets: bool,
     demands: np.ndarray,
     out: np.ndarray,
+    optimum: np.ndarray,
     codes: np.ndarray,
     first: int,
     end: int,
 ) -> int:  # pragma: no cover - compiled
-    """Rows first..end-1 over the tables: thrust into ``out``, each row's code into ``codes``
-    (:data:`OPTIMAL`, :data:`DIRECTION_PRESERVED` for t* > 1, :data:`UNSAFE_CODE` where the thrust failed
-    the check); returns how many failed."""
+    """Rows first..end-1 of ``demands`` (N, k) over the tables, ``weights`` (1, m) shared or (N, m), one
+    row per demand: thrust into ``out``, t* into ``optimum`` (:func:`_one`), each row's code into
+    ``codes`` (:data:`OPTIMAL`, :data:`DIRECTION_PRESERVED` for t* > 1, :data:`UNSAFE_CODE` where the
+    thrust failed the check); returns how many failed."""
     work, scores = _scratch(ints)
     failed = 0
     for row in range(first, end):
         t = _one(ints, floats, plan, weights, use_offsets, demands, out, row, work, scores)
+        optimum[row] = t
         if t >= 0.0:
             codes[row] = DIRECTION_PRESERVED if t > 1.0 else OPTIMAL
         else:  # UNSAFE, or NaN for a non-finite demand (callers pass checked demands)
@@ -608,7 +594,7 @@ def _tree_rows(
     xs = np.zeros((k, TREE_BLOCK))
     peak, best = np.empty(TREE_BLOCK), np.empty(TREE_BLOCK)
     facet = np.empty(TREE_BLOCK, dtype=np.int64)
-    s, x, thrust = np.empty(TREE_BLOCK), np.empty(k), np.empty(m)
+    s, thrust = np.empty(TREE_BLOCK), np.empty(m)
     failed = 0
     for block in range(start, end, TREE_BLOCK):
         rows = min(TREE_BLOCK, end - block)
@@ -646,15 +632,13 @@ def _tree_rows(
                     out[row, j] = 0.0
                 codes[row] = OPTIMAL
                 continue
-            for i in range(k):
-                x[i] = xs[i, r]
             link = child[facet[r] // 2, facet[r] % 2]
             while link >= 0:  # a nested node: scan its planes
                 top, chosen = -np.inf, 0
                 for q in range(first[link], first[link + 1]):
                     value = 0.0
                     for i in range(k):
-                        value += normals[q, i] * x[i]
+                        value += normals[q, i] * xs[i, r]
                     up, down = value * inverse[q, 0], -value * inverse[q, 1]
                     score = max(up, down)
                     side = 2 * q + (1 if down > up else 0)
@@ -668,7 +652,7 @@ def _tree_rows(
             for j in range(m):
                 thrust[j] = 0.0
             for i in range(k):
-                xi = x[i]
+                xi = xs[i, r]
                 for j in range(m):
                     thrust[j] += maps[leaf, i, j] * xi
             safe = 0.0 <= t < np.inf
@@ -779,29 +763,30 @@ class Compiled:
         self, plan: np.ndarray, weights: np.ndarray, demands: np.ndarray, use_offsets: bool = True
     ) -> tuple[np.ndarray, np.ndarray]:
         """(thrust (N, m), t* (N,)) for rows with weights (N, m) or one (m,) vector, like
-        kernel.evaluate_many (``use_offsets`` False: the plan has none, computed per row and level)."""
-        rows = demands.shape[0]
-        out = np.empty((rows, self.thrusters))
-        optimum = np.empty(rows)
-        w = np.ascontiguousarray(weights, dtype=float).reshape(-1, self.thrusters)
-        x = np.ascontiguousarray(demands, dtype=float)
-        _many(self.ints, self.floats, plan, w, use_offsets, x, out, optimum)
-        return out, optimum
+        kernel.evaluate_many (``use_offsets`` False: the plan has none, computed per row and level); t*
+        is :data:`UNSAFE` where the thrust failed its check."""
+        thrust, optimum, _, _ = self._run(plan, weights, demands, use_offsets)
+        return thrust, optimum
 
     def batch(
         self, plan: np.ndarray, weights: np.ndarray, demands: np.ndarray, use_offsets: bool = True
     ) -> tuple[np.ndarray, np.ndarray, int]:
         """(thrust (N, m), codes (N,) int8, failed): as :meth:`many`, with each row's outcome code
         (:data:`OPTIMAL`, :data:`DIRECTION_PRESERVED`, :data:`UNSAFE_CODE` where the thrust failed its
-        check) and how many failed. ``demands`` must be finite (checked by the caller). Large batches are
-        spread over threads (:func:`run_rows`)."""
+        check) and how many failed. ``demands`` must be finite (checked by the caller)."""
+        thrust, _, codes, failed = self._run(plan, weights, demands, use_offsets)
+        return thrust, codes, failed
+
+    def _run(
+        self, plan: np.ndarray, weights: np.ndarray, demands: np.ndarray, use_offsets: bool
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """(thrust, t*, codes, failed) of :func:`_rows` over every row, spread by :func:`run_rows`."""
         rows = demands.shape[0]
-        out = np.empty((rows, self.thrusters))
-        codes = np.empty(rows, dtype=np.int8)
+        out, optimum, codes = np.empty((rows, self.thrusters)), np.empty(rows), np.empty(rows, dtype=np.int8)
         w = np.ascontiguousarray(weights, dtype=float).reshape(-1, self.thrusters)
         x = np.ascontiguousarray(demands, dtype=float)
-        arguments = (self.ints, self.floats, plan, w, use_offsets, x, out, codes)
-        return out, codes, run_rows(_rows, arguments, rows)
+        arguments = (self.ints, self.floats, plan, w, use_offsets, x, out, optimum, codes)
+        return out, optimum, codes, run_rows(_rows, arguments, rows)
 
     def tree(self, plan: np.ndarray) -> Tree | None:
         """The plan's composed tree (``plan`` with offsets and weights), or None where it does not

@@ -484,7 +484,6 @@ def test_batches_spread_over_threads_equal_the_single_thread_kernel(name, monkey
     """With more than one thread, batches of at least two chunks are spread over them (the tree kernel on
     odin, generic-6x8 and the Heavy, the walking tables kernel on random-6x12): the same rows as the
     one-thread tables kernel, per-row weights too."""
-    monkeypatch.setattr(kernel_numba, "threads", lambda: 3)
     monkeypatch.setattr(kernel_numba, "CHUNK_ROWS", 1000)
     b = LAYOUTS[name]
     weights, lower, upper = _case(b, 3)
@@ -492,7 +491,9 @@ def test_batches_spread_over_threads_equal_the_single_thread_kernel(name, monkey
     rows = 5 * kernel_numba.CHUNK_ROWS + 17
     demands = _demands(b, weights, lower, upper, rng, rows)
     linf = allocators.create("linf", b, bounds=(lower, upper))
-    table_map = linf.prepare(weights).map
+    monkeypatch.setattr(kernel_numba, "threads", lambda: 1)
+    one, optimum = linf.prepare(weights).map.solve_many(demands)  # the tables kernel on this thread
+    monkeypatch.setattr(kernel_numba, "threads", lambda: 3)
     calls = []
     submit = kernel_numba.ThreadPoolExecutor.submit
     monkeypatch.setattr(
@@ -500,7 +501,6 @@ def test_batches_spread_over_threads_equal_the_single_thread_kernel(name, monkey
     )
     spread = linf.allocate_many(demands, weights)
     assert len(calls) == 6 and calls[-1] == rows
-    one, optimum = table_map.solve_many(demands)  # the one-thread tables kernel
     np.testing.assert_allclose(spread.thrust, one, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(spread.outcome, np.where(optimum > 1.0, 4, 0))
     per_row = rng.uniform(0.3, 1.0, size=(rows, b.shape[1]))
