@@ -14,6 +14,7 @@ throughput up to N = 1e6 and its peak extra memory (tracemalloc, which numpy rep
 
 from __future__ import annotations
 
+import os
 import time
 import tracemalloc
 from collections.abc import Callable, Mapping, Sequence
@@ -249,6 +250,7 @@ def core_markdown(core: pd.DataFrame) -> str:
         ("`linf-cvxpy` `allocate()` [µs]", lambda r: f"{r.cvxpy_us:.0f}"),
         ("`allocate()` speed-up over `linf-cvxpy`", lambda r: f"{r.allocate_speedup:.0f}x"),
     ]
+
     def rate(column: str) -> Callable[[Any], str]:
         return lambda record: f"{record[column]:.2g}"
 
@@ -447,13 +449,14 @@ def targets_markdown(
         )
     else:
         lines.append("| `plan.thrust`, compiled vs numpy | numba not installed | ≥ 5x faster |")
+    batched = ["odin", *six, "bluerov2-heavy"]  # the Heavy is a 6 x 8 layout too
     rates = " / ".join(
         f"{core['per_s_1e+06'][name]:.2g} ({core['cpu_per_s_1e+06'][name]:.2g} per CPU s)"
-        for name in ["odin", *six]
+        for name in batched
         if "per_s_1e+06" in core
     )
     lines.append(
-        f"| `allocate_many` at N = 1e6, Odin / {' / '.join(six)} [rows/s] | {rates} | ≥ 2e7 / ≥ 5e6 |"
+        f"| `allocate_many` at N = 1e6, {' / '.join(batched)} [rows/s] | {rates} | ≥ 2e7 / ≥ 5e6 (6 x 8) |"
     )
     lines.append(
         f"| `allocate_many` with per-row weights, Heavy, N = 1e5 [rows/s] | {weights['per_row_per_s']:.2g} "
@@ -473,8 +476,21 @@ def targets_markdown(
     return "\n".join(lines)
 
 
+def conditions() -> str:
+    """The machine's state, printed with the tables: load averages (1, 5, 15 min), the CPUs this process
+    may use and the threads a large compiled batch is spread over (allocators.kernel_numba.threads)."""
+    from allocators import kernel_numba
+
+    load = " / ".join(f"{value:.1f}" for value in os.getloadavg())
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    spread = kernel_numba.threads() if kernel_numba.AVAILABLE else "numba not installed"
+    return f"load average (1 / 5 / 15 min) {load}; CPUs {cpus}; batch threads {spread}"
+
+
 def targets() -> dict[str, Any]:
-    """Issue 15's measures, printed: the core's table and the targets table (one run)."""
+    """Issue 15's measures, printed: the core's table and the targets table (one run), with the
+    machine's :func:`conditions` before and after."""
+    print(f"before: {conditions()}\n")
     core = core_speed()
     weights_table = weights_speed()
     large = large_layout_speed()
@@ -487,6 +503,7 @@ def targets() -> dict[str, Any]:
         print(core_markdown(core))
         print(f"\nlayouts beyond the old MAX_FACETS\n{large}\n\nplan.thrust compiled vs numpy\n{compiled}\n")
         print(targets_markdown(core, weights_table, large, compiled, helix))
+    print(f"\nafter: {conditions()}")
     return {"core": core, "large": large, "compiled": compiled}
 
 

@@ -146,3 +146,10 @@ def test_the_target_table_has_one_row_per_target_of_issue_15():
         "peak extra memory at N = 1e6 [MB]",
     ]
     assert "1.10x" in table[8] and "60x (t* gap 1e-15)" in table[4]
+
+
+def test_the_printed_conditions_name_the_load_the_cpus_and_the_batch_threads(monkeypatch):
+    monkeypatch.setattr(speed.os, "getloadavg", lambda: (16.0, 15.25, 14.0))
+    line = speed.conditions()
+    assert line.startswith("load average (1 / 5 / 15 min) 16.0 / 15.2 / 14.0; CPUs ")
+    assert "; batch threads " in line
