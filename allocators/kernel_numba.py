@@ -48,9 +48,11 @@ OPTIMAL, DIRECTION_PRESERVED = int(Outcome.OPTIMAL), int(Outcome.DIRECTION_PRESE
 (_VECTORS, _NORMAL, _PROJECTION, _SOLVE, _SUPPORT) = range(8, 13)
 (_WALK, _CODES, _CODE_PLANES, _STARTS, _START_COUNT, _BUFFER) = range(13, 19)
 _HEADER = 19
-#: Fields per level in the int table: dimension, first and end plane, first and end column, and the start
-#: of its normals stored transposed (r x planes, so that the scores of all planes are one SIMD-able pass).
-_LEVEL_FIELDS = 6
+#: Fields per level in the int table: dimension, first and end plane, first and end column, the start of
+#: its normals stored transposed (r x planes, so that the scores of all planes are one SIMD-able pass),
+#: and the start of its per-unit-weight supports d(+h), d(-h) stored the same way (2 x n x planes: the
+#: offsets of per-row weights in one pass over the planes, with independent sums).
+_LEVEL_FIELDS = 7
 #: Levels with at most this many planes are scored from the transposed normals into a scratch buffer.
 SCAN_BUFFER = 4096
 #: Level 0 is searched by the facet walk (below) instead of a scan when it has at least this many planes,
@@ -90,13 +92,15 @@ def pack(tables: FlatTables, support: np.ndarray) -> tuple[np.ndarray, np.ndarra
     """(ints, floats): the tables and the per-unit-weight supports (kernel.Structure) in two flat arrays."""
     t = tables
     transposed: list[np.ndarray] = []
-    starts_t = []
+    starts_t, starts_s = [], []
     first = t.vectors.size + t.normal.size + t.projection.size + t.solve.size + support.size
     for level in range(t.levels):
-        p0, p1 = t.level_planes[level]
+        (p0, p1), (c0, c1) = t.level_planes[level], t.level_columns[level]
         starts_t.append(first + sum(block.size for block in transposed))
         transposed.append(np.ascontiguousarray(t.normal[p0:p1, : t.level_dim[level]].T).ravel())
-    levels = np.c_[t.level_dim, t.level_planes, t.level_columns, starts_t].astype(np.int64).ravel()
+        starts_s.append(first + sum(block.size for block in transposed))
+        transposed.append(np.ascontiguousarray(np.transpose(support[p0:p1, :, : c1 - c0], (1, 2, 0))).ravel())
+    levels = np.c_[t.level_dim, t.level_planes, t.level_columns, starts_t, starts_s].astype(np.int64).ravel()
     codes, code_planes, starts = _walk_tables(t, support)
     int_parts = [levels, t.columns, t.child, t.in_plane.astype(np.int64).ravel(), codes, code_planes, starts]
     float_parts = [part.ravel() for part in (t.vectors, t.normal, t.projection, t.solve, support)]
@@ -268,8 +272,9 @@ def _walk(
 
 @_inline
 def _scratch(ints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
-    """:func:`_one`'s scratch: (work (3, max(k, m)), scores (the scan buffer))."""
-    return np.empty((3, max(ints[_K], ints[_M]))), np.empty(ints[_BUFFER])
+    """:func:`_one`'s scratch: (work (3, max(k, m)), scores (3, the scan buffer): h.x, the scores and
+    d(-h) of per-row weights)."""
+    return np.empty((3, max(ints[_K], ints[_M]))), np.empty((3, ints[_BUFFER]))
 
 
 @_inline
@@ -328,29 +333,45 @@ def _one(
                 chosen, sign, best = walked, side, value
                 p1 = p0  # no scan
         count = p1 - p0
-        if use_offsets and 0 < count <= scores.shape[0]:  # all planes in vectorisable passes over views
+        if 0 < count <= scores.shape[1]:  # all planes in vectorisable passes over views
             first = ints[base + 5]
             normals = floats[first : first + r * count].reshape(r, count)  # transposed: r x planes
-            inv_plus = plan[o_offsets + p0 : o_offsets + p1]
-            inv_minus = plan[o_offsets + planes + p0 : o_offsets + planes + p1]
+            products, chosen_scores = scores[0], scores[1]
             for q in range(count):
-                scores[q] = 0.0
+                products[q] = 0.0
             for i in range(r):
                 xi = x[i]
                 for q in range(count):
-                    scores[q] += normals[i, q] * xi
-            for q in range(count):  # the side of h with the sign of h.x wins (1 / d >= 0)
-                value = scores[q]
-                scores[q] = value * inv_plus[q] if value >= 0.0 else -value * inv_minus[q]
+                    products[q] += normals[i, q] * xi
+            if use_offsets:
+                inv_plus = plan[o_offsets + p0 : o_offsets + p1]
+                inv_minus = plan[o_offsets + planes + p0 : o_offsets + planes + p1]
+                for q in range(count):  # the side of h with the sign of h.x wins (1 / d >= 0)
+                    value = products[q]
+                    chosen_scores[q] = value * inv_plus[q] if value >= 0.0 else -value * inv_minus[q]
+            else:  # per-row weights: d(+h) and d(-h) of every plane, then |h.x| / d of the side of h.x
+                start = ints[base + 6]
+                supports = floats[start : start + 2 * n * count].reshape(2, n, count)
+                minus = scores[2]
+                for q in range(count):
+                    chosen_scores[q] = 0.0
+                    minus[q] = 0.0
+                for j in range(n):
+                    wj = local[j]
+                    for q in range(count):
+                        chosen_scores[q] += supports[0, j, q] * wj
+                        minus[q] += supports[1, j, q] * wj
+                for q in range(count):
+                    value = products[q]
+                    d = chosen_scores[q] if value >= 0.0 else minus[q]
+                    facet = plan[2 * m + p0 + q] != 0.0
+                    chosen_scores[q] = abs(value) / d if facet else -np.inf
             found = 0
             for q in range(count):
-                if scores[q] > best:
-                    best, found = scores[q], q
+                if chosen_scores[q] > best:
+                    best, found = chosen_scores[q], q
             chosen = p0 + found
-            value = 0.0
-            for i in range(r):  # h.x of the chosen plane again, summed in the same order
-                value += normals[i, found] * x[i]
-            sign = 1.0 if value >= 0.0 else -1.0
+            sign = 1.0 if products[found] >= 0.0 else -1.0
             p1 = p0
         for p in range(p0, p1):
             value, side = _score(ints, floats, plan, local, use_offsets, x, p, r, n, best)
