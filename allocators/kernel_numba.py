@@ -8,17 +8,19 @@ kernel's, loop by loop, so the two agree to rounding (tests/test_kernel.py compa
 from __future__ import annotations
 
 import importlib.util
+import os
 import threading
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from functools import partial
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from allocators.kernel import UNSAFE_CODE, FlatTables
 from allocators.results import Outcome
 
-__all__ = ["AVAILABLE", "Compiled", "composed_batch", "extended", "pack", "plan_array"]
+__all__ = ["AVAILABLE", "Compiled", "Tree", "extended", "pack", "plan_array", "run_rows", "tree_size"]
 
 AVAILABLE = importlib.util.find_spec("numba") is not None
 
@@ -27,13 +29,12 @@ if AVAILABLE:
 
     _jit: Any = numba.njit(cache=True, nogil=True, error_model="numpy")
     _inline: Any = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-    _parallel: Any = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 else:  # pragma: no cover - exercised where numba is absent
 
     def _jit(function: Any) -> Any:
         return function
 
-    _inline = _parallel = _jit
+    _inline = _jit
 
 #: What the kernel returns for t* when the thrust it wrote failed its check (not finite, or outside
 #: [lower, upper]): the caller hands that demand to the safety net.
@@ -41,25 +42,17 @@ UNSAFE = -1.0
 #: Row codes written by the batch kernels: the :class:`allocators.results.Outcome` values of ``linf``'s
 #: two answers (beside :data:`allocators.kernel.UNSAFE_CODE` for a row whose thrust failed the check).
 OPTIMAL, DIRECTION_PRESERVED = int(Outcome.OPTIMAL), int(Outcome.DIRECTION_PRESERVED)
-#: Whether large batches are spread over numba's threads. Off by default, a measured choice: on the
-#: development machine (2 cores shared with other jobs, load 7-18) the threads made ``allocate_many``
-#: 3-8x slower in wall time and doubled its CPU time (benchmarks.speed: 1e4 rows on one thread against
-#: 1e5 rows on two, one run); on an idle multi-core machine set it True.
-PARALLEL = False
-#: Rows per block of the parallel batch kernel (and the fewest rows worth starting threads for).
-PARALLEL_BLOCK = 8192
-_PARALLEL_LOCK = threading.Lock()
-
-
 # Packed layout (one int64 and one float64 array, so that a call unboxes few arguments: numba's dispatch
 # costs ~0.1 us per argument). The int header holds sizes and the start of each table.
 (_K, _M, _L, _P, _LEVELS, _COLUMNS, _CHILD, _IN_PLANE) = range(8)
 (_VECTORS, _NORMAL, _PROJECTION, _SOLVE, _SUPPORT) = range(8, 13)
 (_WALK, _CODES, _CODE_PLANES, _STARTS, _START_COUNT, _BUFFER) = range(13, 19)
 _HEADER = 19
-#: Fields per level in the int table: dimension, first and end plane, first and end column, and the start
-#: of its normals stored transposed (r x planes, so that the scores of all planes are one SIMD-able pass).
-_LEVEL_FIELDS = 6
+#: Fields per level in the int table: dimension, first and end plane, first and end column, the start of
+#: its normals stored transposed (r x planes, so that the scores of all planes are one SIMD-able pass),
+#: and the start of its per-unit-weight supports d(+h), d(-h) stored the same way (2 x n x planes: the
+#: offsets of per-row weights in one pass over the planes, with independent sums).
+_LEVEL_FIELDS = 7
 #: Levels with at most this many planes are scored from the transposed normals into a scratch buffer.
 SCAN_BUFFER = 4096
 #: Level 0 is searched by the facet walk (below) instead of a scan when it has at least this many planes,
@@ -99,13 +92,15 @@ def pack(tables: FlatTables, support: np.ndarray) -> tuple[np.ndarray, np.ndarra
     """(ints, floats): the tables and the per-unit-weight supports (kernel.Structure) in two flat arrays."""
     t = tables
     transposed: list[np.ndarray] = []
-    starts_t = []
+    starts_t, starts_s = [], []
     first = t.vectors.size + t.normal.size + t.projection.size + t.solve.size + support.size
     for level in range(t.levels):
-        p0, p1 = t.level_planes[level]
+        (p0, p1), (c0, c1) = t.level_planes[level], t.level_columns[level]
         starts_t.append(first + sum(block.size for block in transposed))
         transposed.append(np.ascontiguousarray(t.normal[p0:p1, : t.level_dim[level]].T).ravel())
-    levels = np.c_[t.level_dim, t.level_planes, t.level_columns, starts_t].astype(np.int64).ravel()
+        starts_s.append(first + sum(block.size for block in transposed))
+        transposed.append(np.ascontiguousarray(np.transpose(support[p0:p1, :, : c1 - c0], (1, 2, 0))).ravel())
+    levels = np.c_[t.level_dim, t.level_planes, t.level_columns, starts_t, starts_s].astype(np.int64).ravel()
     codes, code_planes, starts = _walk_tables(t, support)
     int_parts = [levels, t.columns, t.child, t.in_plane.astype(np.int64).ravel(), codes, code_planes, starts]
     float_parts = [part.ravel() for part in (t.vectors, t.normal, t.projection, t.solve, support)]
@@ -150,13 +145,11 @@ def _score(
     ints: np.ndarray,
     floats: np.ndarray,
     plan: np.ndarray,
-    weights: np.ndarray,
-    w_row: int,
+    local: np.ndarray,
     use_offsets: bool,
     x: np.ndarray,
     p: int,
     r: int,
-    c0: int,
     n: int,
     best: float,
 ) -> tuple[float, float]:  # pragma: no cover - compiled
@@ -179,7 +172,7 @@ def _score(
     start = ints[_SUPPORT] + 2 * m * p + (0 if s >= 0.0 else m)
     d = 0.0
     for j in range(n):
-        d += floats[start + j] * weights[w_row, ints[ints[_COLUMNS] + c0 + j]]
+        d += floats[start + j] * local[j]
     return (side * s / d, side) if side * s > best * d else (-np.inf, side)
 
 
@@ -188,8 +181,7 @@ def _walk(
     ints: np.ndarray,
     floats: np.ndarray,
     plan: np.ndarray,
-    weights: np.ndarray,
-    w_row: int,
+    local: np.ndarray,
     use_offsets: bool,
     x: np.ndarray,
     residual: np.ndarray,
@@ -218,7 +210,7 @@ def _walk(
     chosen, sign, t = -1, 1.0, -np.inf
     for q in range(ints[_START_COUNT]):
         p = ints[ints[_STARTS] + q]
-        value, side = _score(ints, floats, plan, weights, w_row, use_offsets, x, p, r, c0, n, t)
+        value, side = _score(ints, floats, plan, local, use_offsets, x, p, r, n, t)
         if value > t:
             chosen, sign, t = p, side, value
     for _ in range(WALK_PIVOTS):
@@ -230,7 +222,7 @@ def _walk(
                 code |= 1 << j
                 continue
             column = ints[o_columns + c0 + j]
-            wj = weights[w_row, column]
+            wj = local[j]
             if wj > 0.0:
                 rising = sign * floats[o_proj + m * chosen + j] > 0.0
                 value = t * (plan[m + column] if rising else plan[column])
@@ -245,7 +237,7 @@ def _walk(
                 value = 0.0
                 for i in range(r):
                     value += floats[matrix + k * q + i] * residual[i]
-                value /= weights[w_row, column]
+                value /= local[j]
                 low, high = t * plan[column], t * plan[m + column]
                 excess = max(value - high, low - value) / max(high - low, 1e-300)
                 if excess > worst:
@@ -256,7 +248,7 @@ def _walk(
         ridge = code & ~(1 << leaving)
         best, target, target_sign = t, -1, 1.0
         for j in range(n):
-            if (code >> j) & 1 or weights[w_row, ints[o_columns + c0 + j]] <= 0.0:
+            if (code >> j) & 1 or local[j] <= 0.0:
                 continue
             wanted = ridge | (1 << j)
             lo, hi = 0, count
@@ -269,13 +261,20 @@ def _walk(
             if lo == count or ints[codes + lo] != wanted:
                 continue
             p = ints[code_planes + lo]
-            value, side = _score(ints, floats, plan, weights, w_row, use_offsets, x, p, r, c0, n, best)
+            value, side = _score(ints, floats, plan, local, use_offsets, x, p, r, n, best)
             if value > best:
                 best, target, target_sign = value, p, side
         if target < 0:
             break
         chosen, sign, t = target, target_sign, best
     return -1, 0.0, 0.0
+
+
+@_inline
+def _scratch(ints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """:func:`_one`'s scratch: (work (3, max(k, m)), scores (3, the scan buffer): h.x, the scores and
+    d(-h) of per-row weights)."""
+    return np.empty((3, max(ints[_K], ints[_M]))), np.empty((3, ints[_BUFFER]))
 
 
 @_inline
@@ -288,8 +287,7 @@ def _one(
     demands: np.ndarray,
     out: np.ndarray,
     row: int,
-    x: np.ndarray,
-    residual: np.ndarray,
+    work: np.ndarray,
     scores: np.ndarray,
 ) -> float:  # pragma: no cover - compiled
     """Fill ``out[row]`` with the thrust of ``demands[row]`` and return t* (see kernel.evaluate), or
@@ -297,9 +295,11 @@ def _one(
     here so that a checked call costs no second pass), or NaN for a non-finite demand.
 
     ``weights`` is (1, m) for weights shared by all rows, else (N, m); the plan's offsets are inverted
-    (1 / d, 0 for a plane that is no facet) so that a score is one product.
+    (1 / d, 0 for a plane that is no facet) so that a score is one product. ``work`` (3, max(k, m)) is
+    scratch: the level's demand, its residual and its columns' weights (gathered once per level).
     """
     w_row = row if weights.shape[0] > 1 else 0
+    x, residual, local = work[0], work[1], work[2]
     k, m, planes = ints[_K], ints[_M], ints[_P]
     o_levels, o_columns, o_child, o_in = ints[_LEVELS], ints[_COLUMNS], ints[_CHILD], ints[_IN_PLANE]
     o_vec, o_proj, o_solve = ints[_VECTORS], ints[_PROJECTION], ints[_SOLVE]
@@ -322,41 +322,59 @@ def _one(
         base = o_levels + _LEVEL_FIELDS * level
         r, p0, p1, c0, c1 = ints[base], ints[base + 1], ints[base + 2], ints[base + 3], ints[base + 4]
         n = c1 - c0
+        for j in range(n):
+            local[j] = weights[w_row, ints[o_columns + c0 + j]]
         best = -np.inf
         chosen = p0
         sign = 1.0
         if level == 0 and ints[_WALK] > 0:
-            walked, side, value = _walk(ints, floats, plan, weights, w_row, use_offsets, x, residual)
+            walked, side, value = _walk(ints, floats, plan, local, use_offsets, x, residual)
             if walked >= 0:
                 chosen, sign, best = walked, side, value
                 p1 = p0  # no scan
         count = p1 - p0
-        if use_offsets and 0 < count <= scores.shape[0]:  # all planes in vectorisable passes over views
+        if 0 < count <= scores.shape[1]:  # all planes in vectorisable passes over views
             first = ints[base + 5]
             normals = floats[first : first + r * count].reshape(r, count)  # transposed: r x planes
-            inv_plus = plan[o_offsets + p0 : o_offsets + p1]
-            inv_minus = plan[o_offsets + planes + p0 : o_offsets + planes + p1]
+            products, chosen_scores = scores[0], scores[1]
             for q in range(count):
-                scores[q] = 0.0
+                products[q] = 0.0
             for i in range(r):
                 xi = x[i]
                 for q in range(count):
-                    scores[q] += normals[i, q] * xi
-            for q in range(count):  # the side of h with the sign of h.x wins (1 / d >= 0)
-                value = scores[q]
-                scores[q] = value * inv_plus[q] if value >= 0.0 else -value * inv_minus[q]
+                    products[q] += normals[i, q] * xi
+            if use_offsets:
+                inv_plus = plan[o_offsets + p0 : o_offsets + p1]
+                inv_minus = plan[o_offsets + planes + p0 : o_offsets + planes + p1]
+                for q in range(count):  # the side of h with the sign of h.x wins (1 / d >= 0)
+                    value = products[q]
+                    chosen_scores[q] = value * inv_plus[q] if value >= 0.0 else -value * inv_minus[q]
+            else:  # per-row weights: d(+h) and d(-h) of every plane, then |h.x| / d of the side of h.x
+                start = ints[base + 6]
+                supports = floats[start : start + 2 * n * count].reshape(2, n, count)
+                minus = scores[2]
+                for q in range(count):
+                    chosen_scores[q] = 0.0
+                    minus[q] = 0.0
+                for j in range(n):
+                    wj = local[j]
+                    for q in range(count):
+                        chosen_scores[q] += supports[0, j, q] * wj
+                        minus[q] += supports[1, j, q] * wj
+                for q in range(count):
+                    value = products[q]
+                    d = chosen_scores[q] if value >= 0.0 else minus[q]
+                    facet = plan[2 * m + p0 + q] != 0.0
+                    chosen_scores[q] = abs(value) / d if facet else -np.inf
             found = 0
             for q in range(count):
-                if scores[q] > best:
-                    best, found = scores[q], q
+                if chosen_scores[q] > best:
+                    best, found = chosen_scores[q], q
             chosen = p0 + found
-            value = 0.0
-            for i in range(r):  # h.x of the chosen plane again, summed in the same order
-                value += normals[i, found] * x[i]
-            sign = 1.0 if value >= 0.0 else -1.0
+            sign = 1.0 if products[found] >= 0.0 else -1.0
             p1 = p0
         for p in range(p0, p1):
-            value, side = _score(ints, floats, plan, weights, w_row, use_offsets, x, p, r, c0, n, best)
+            value, side = _score(ints, floats, plan, local, use_offsets, x, p, r, n, best)
             if value > best:
                 best, chosen, sign = value, p, side
         t = best
@@ -368,7 +386,7 @@ def _one(
             if ints[o_in + m * chosen + j]:
                 continue
             column = ints[o_columns + c0 + j]
-            wj = weights[w_row, column]
+            wj = local[j]
             value = 0.0
             if wj > 0.0:
                 rising = sign * floats[o_proj + m * chosen + j] > 0.0
@@ -386,7 +404,7 @@ def _one(
                     value = 0.0
                     for i in range(r):
                         value += floats[matrix + k * q + i] * residual[i]
-                    out[row, column] = value / weights[w_row, column]
+                    out[row, column] = value / local[j]
                     q += 1
             break
         for q in range(r - 1):
@@ -405,24 +423,6 @@ def _one(
 
 
 @_jit
-def _many(
-    ints: np.ndarray,
-    floats: np.ndarray,
-    plan: np.ndarray,
-    weights: np.ndarray,
-    use_offsets: bool,
-    demands: np.ndarray,
-    out: np.ndarray,
-    optimum: np.ndarray,
-) -> None:  # pragma: no cover - compiled
-    """Rows of ``demands`` (N, k); ``weights`` (1, m) shared or (N, m), one row per demand."""
-    k = demands.shape[1]
-    x, residual, scores = np.empty(k), np.empty(k), np.empty(ints[_BUFFER])
-    for row in range(demands.shape[0]):
-        optimum[row] = _one(ints, floats, plan, weights, use_offsets, demands, out, row, x, residual, scores)
-
-
-@_inline
 def _rows(
     ints: np.ndarray,
     floats: np.ndarray,
@@ -431,17 +431,20 @@ def _rows(
     use_offsets: bool,
     demands: np.ndarray,
     out: np.ndarray,
+    optimum: np.ndarray,
     codes: np.ndarray,
     first: int,
     end: int,
 ) -> int:  # pragma: no cover - compiled
-    """Rows first..end-1: thrust into ``out``, each row's code into ``codes`` (:data:`OPTIMAL`,
-    :data:`DIRECTION_PRESERVED` for t* > 1, :data:`UNSAFE_CODE` where the thrust failed the check);
-    returns how many failed."""
-    x, residual, scores = np.empty(demands.shape[1]), np.empty(demands.shape[1]), np.empty(ints[_BUFFER])
+    """Rows first..end-1 of ``demands`` (N, k) over the tables, ``weights`` (1, m) shared or (N, m), one
+    row per demand: thrust into ``out``, t* into ``optimum`` (:func:`_one`), each row's code into
+    ``codes`` (:data:`OPTIMAL`, :data:`DIRECTION_PRESERVED` for t* > 1, :data:`UNSAFE_CODE` where the
+    thrust failed the check); returns how many failed."""
+    work, scores = _scratch(ints)
     failed = 0
     for row in range(first, end):
-        t = _one(ints, floats, plan, weights, use_offsets, demands, out, row, x, residual, scores)
+        t = _one(ints, floats, plan, weights, use_offsets, demands, out, row, work, scores)
+        optimum[row] = t
         if t >= 0.0:
             codes[row] = DIRECTION_PRESERVED if t > 1.0 else OPTIMAL
         else:  # UNSAFE, or NaN for a non-finite demand (callers pass checked demands)
@@ -450,47 +453,149 @@ def _rows(
     return failed
 
 
+# ------------------------------------------------------------------------------------ the composed tree
+#
+# For one weight vector every facet's thrust is linear in the (scaled) demand x, at every nesting level:
+# a level is reached from x by a linear map L (r x k), its planes score (+-h L / d) . x, and a leaf's
+# thrust is M x (kernel.LazyMap's composition, built here in full and compiled). A batch then costs, per
+# row, the root's scores (vectorised over a block of rows), one short scan per nested level on its way
+# down, and one product M x.
+
+#: Rows whose root scores are computed together (the loops over them are what the compiler vectorises).
+TREE_BLOCK = 64
+#: The composed tree is built only up to this many map entries (leaves x k x m, 8 bytes each): the Heavy's
+#: 3,744 leaves hold 180k; ArduSub's 90-degree frame (26,064 leaves, 1.25M) stays on the tables kernel.
+TREE_ENTRIES = 1_000_000
+
+
+def tree_size(tables: FlatTables) -> tuple[int, int, int]:
+    """(nodes, planes, leaves) of the composed tree of the tables, every subtree counted (a plan's tree
+    skips those under planes that are no facet: these are upper bounds), plus the shared zero leaf."""
+    known: dict[int, tuple[int, int, int]] = {}
+
+    def count(level: int) -> tuple[int, int, int]:
+        if level not in known:
+            p0, p1 = (int(v) for v in tables.level_planes[level])
+            nodes, planes, leaves = 1, p1 - p0, 0
+            for p in range(p0, p1):
+                link = int(tables.child[p])
+                if link < 0:
+                    leaves += 2
+                else:
+                    sub = count(link)
+                    nodes, planes, leaves = nodes + 2 * sub[0], planes + 2 * sub[1], leaves + 2 * sub[2]
+            known[level] = (nodes, planes, leaves)
+        return known[level]
+
+    nodes, planes, leaves = count(0)
+    return nodes, planes, leaves + 1
+
+
 @_jit
-def _batch(
-    ints: np.ndarray,
-    floats: np.ndarray,
-    plan: np.ndarray,
-    weights: np.ndarray,
-    use_offsets: bool,
-    demands: np.ndarray,
-    out: np.ndarray,
-    codes: np.ndarray,
-) -> int:  # pragma: no cover - compiled
-    """:func:`_rows` over every row, on this thread."""
-    return _rows(ints, floats, plan, weights, use_offsets, demands, out, codes, 0, demands.shape[0])
+def _compose(
+    ints: np.ndarray, floats: np.ndarray, plan: np.ndarray, nodes: int, planes: int, leaves: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - compiled
+    """The composed tree of the plan (``plan`` with offsets and weights), breadth first from the root:
+    (first (nodes + 1,) each node's first plane, child (planes, 2) each facet's node, or -1 - leaf,
+    normals (planes, k) the rows h L, inverse (planes, 2) 1 / d(+h) and 1 / d(-h), maps (leaves, k, m)
+    each leaf's thrust map transposed). Leaf 0 is zero: the facets of planes that are no facet of the live
+    zonotope (they score 0 and never win) point at it instead of a subtree."""
+    k, m, count_planes = ints[_K], ints[_M], ints[_P]
+    o_levels, o_columns, o_child, o_in = ints[_LEVELS], ints[_COLUMNS], ints[_CHILD], ints[_IN_PLANE]
+    o_vec, o_normal, o_proj, o_solve = ints[_VECTORS], ints[_NORMAL], ints[_PROJECTION], ints[_SOLVE]
+    weights = plan[plan.shape[0] - m :]
+    first = np.zeros(nodes + 1, dtype=np.int64)
+    child = np.full((planes, 2), -1, dtype=np.int64)
+    normals = np.zeros((planes, k))
+    inverse = np.zeros((planes, 2))
+    maps = np.zeros((leaves, k, m))
+    level_of = np.zeros(nodes, dtype=np.int64)
+    linear = np.zeros((nodes, k, k))  # x -> the node's demand (r x k)
+    base = np.zeros((nodes, k, m))  # the thrust of the columns fixed above, as a map of x (transposed)
+    for i in range(k):
+        linear[0, i, i] = 1.0
+    score, c = np.empty(k), np.empty(k)
+    residual, full = np.empty((k, k)), np.empty((k, m))
+    count, used, leaf = 1, 0, 1
+    node = 0
+    while node < count:
+        level = level_of[node]
+        at = o_levels + _LEVEL_FIELDS * level
+        r, p0, p1, c0, c1 = ints[at], ints[at + 1], ints[at + 2], ints[at + 3], ints[at + 4]
+        n = c1 - c0
+        first[node] = used
+        for p in range(p0, p1):
+            q = used
+            used += 1
+            for i in range(k):
+                value = 0.0
+                for a in range(r):
+                    value += floats[o_normal + k * p + a] * linear[node, a, i]
+                normals[q, i] = value
+            inverse[q, 0] = plan[2 * m + count_planes + p]
+            inverse[q, 1] = plan[2 * m + 2 * count_planes + p]
+            if plan[2 * m + p] == 0.0:
+                continue  # no facet: both sides keep the zero leaf
+            for side in range(2):
+                sign = 1.0 - 2.0 * side
+                for i in range(k):
+                    score[i] = sign * normals[q, i] * inverse[q, side]  # t of this facet, a row on x
+                full[:, :] = base[node]
+                for a in range(r):
+                    c[a] = 0.0
+                for j in range(n):
+                    column = ints[o_columns + c0 + j]
+                    wj = weights[column]
+                    if ints[o_in + m * p + j] or wj <= 0.0:
+                        continue
+                    rising = sign * floats[o_proj + m * p + j] > 0.0
+                    bound = plan[m + column] if rising else plan[column]
+                    for i in range(k):
+                        full[i, column] += bound * score[i]
+                    for a in range(r):
+                        c[a] += bound * wj * floats[o_vec + k * (c0 + j) + a]
+                for a in range(r):
+                    for i in range(k):
+                        residual[a, i] = linear[node, a, i] - c[a] * score[i]
+                matrix = o_solve + k * k * p
+                link = ints[o_child + p]
+                if link < 0:
+                    row = 0
+                    for j in range(n):
+                        if not ints[o_in + m * p + j]:
+                            continue
+                        column = ints[o_columns + c0 + j]
+                        for i in range(k):
+                            value = 0.0
+                            for a in range(r):
+                                value += floats[matrix + k * row + a] * residual[a, i]
+                            full[i, column] += value / weights[column]
+                        row += 1
+                    maps[leaf] = full
+                    child[q, side] = -1 - leaf
+                    leaf += 1
+                else:
+                    level_of[count] = link
+                    for b in range(r - 1):
+                        for i in range(k):
+                            value = 0.0
+                            for a in range(r):
+                                value += floats[matrix + k * b + a] * residual[a, i]
+                            linear[count, b, i] = value
+                    base[count] = full
+                    child[q, side] = count
+                    count += 1
+        node += 1
+    first[count] = used
+    return first[: count + 1], child[:used], normals[:used], inverse[:used], maps[:leaf]
 
 
-@_parallel
-def _batch_parallel(
-    ints: np.ndarray,
-    floats: np.ndarray,
-    plan: np.ndarray,
-    weights: np.ndarray,
-    use_offsets: bool,
-    demands: np.ndarray,
-    out: np.ndarray,
-    codes: np.ndarray,
-) -> int:  # pragma: no cover - compiled
-    """:func:`_batch` with blocks of :data:`PARALLEL_BLOCK` rows spread over numba's threads. Rows are
-    independent and each is computed by the same code, so the answer does not depend on the threads."""
-    rows = demands.shape[0]
-    blocks = (rows + PARALLEL_BLOCK - 1) // PARALLEL_BLOCK
-    failed = np.zeros(blocks, dtype=np.int64)
-    for block in numba.prange(blocks):
-        first = block * PARALLEL_BLOCK
-        end = min(first + PARALLEL_BLOCK, rows)
-        failed[block] = _rows(ints, floats, plan, weights, use_offsets, demands, out, codes, first, end)
-    return int(failed.sum())
-
-
-@_inline
-def _composed_rows(
+@_jit
+def _tree_rows(
+    first: np.ndarray,
+    child: np.ndarray,
     normals: np.ndarray,
+    root: np.ndarray,
     inverse: np.ndarray,
     maps: np.ndarray,
     lower: np.ndarray,
@@ -498,130 +603,148 @@ def _composed_rows(
     demands: np.ndarray,
     out: np.ndarray,
     codes: np.ndarray,
-    first: int,
+    start: int,
     end: int,
 ) -> int:  # pragma: no cover - compiled
-    """:func:`_rows` over the composed per-facet maps of a flat level 0 (kernel.composed): ``normals``
-    (k, P) the planes' unit normals transposed, ``inverse`` (2, P) 1 / d(+h) and 1 / d(-h), ``maps``
-    (2P, m, k) the thrust map of facet 2p (+h) and 2p + 1 (-h). The scores are the tables kernel's
-    (h.x times the inverse offset of the side with the sign of h.x), then T = M_f x, Durham-scaled and
-    clipped, then checked."""
-    k, count = normals.shape
-    m = maps.shape[1]
-    x, scores = np.empty(k), np.empty(count)
+    """:func:`_rows` over the composed tree (:func:`_compose`; ``root`` (k, P0) the root's normals
+    transposed). Per block of :data:`TREE_BLOCK` rows: the root's scores of every row, plane by plane
+    (the side of h with the sign of h.x wins, as in the tables kernel); then per row the scan of each
+    nested node on its way down, the leaf's T = M x, Durham-scaled, clipped and checked."""
+    k, count = root.shape
+    m = maps.shape[2]
+    xs = np.zeros((k, TREE_BLOCK))
+    peak, best = np.empty(TREE_BLOCK), np.empty(TREE_BLOCK)
+    facet = np.empty(TREE_BLOCK, dtype=np.int64)
+    s, thrust = np.empty(TREE_BLOCK), np.empty(m)
     failed = 0
-    for row in range(first, end):
-        peak = 0.0
-        for i in range(k):
-            peak = max(peak, abs(demands[row, i]))
-        if peak == 0.0:
-            for j in range(m):
-                out[row, j] = 0.0
-            codes[row] = OPTIMAL
-            continue
-        for i in range(k):
-            x[i] = demands[row, i] / peak
-        for q in range(count):
-            scores[q] = 0.0
-        for i in range(k):
-            xi = x[i]
-            for q in range(count):
-                scores[q] += normals[i, q] * xi
-        for q in range(count):
-            value = scores[q]
-            scores[q] = value * inverse[0, q] if value >= 0.0 else -value * inverse[1, q]
-        best, plane = -np.inf, 0
-        for q in range(count):
-            if scores[q] > best:
-                best, plane = scores[q], q
-        value = 0.0
-        for i in range(k):  # h.x of the chosen plane again, summed in the same order
-            value += normals[i, plane] * x[i]
-        facet = 2 * plane + (0 if value >= 0.0 else 1)
-        factor = peak if peak * best <= 1.0 else 1.0 / best
-        safe = 0.0 <= best < np.inf
-        for j in range(m):
-            value = 0.0
+    for block in range(start, end, TREE_BLOCK):
+        rows = min(TREE_BLOCK, end - block)
+        for r in range(rows):
+            largest = 0.0
             for i in range(k):
-                value += maps[facet, j, i] * x[i]
-            value = min(max(value * factor, lower[j]), upper[j])
-            out[row, j] = value
-            safe &= lower[j] <= value <= upper[j]
-        if safe:
-            codes[row] = DIRECTION_PRESERVED if peak * best > 1.0 else OPTIMAL
-        else:
-            codes[row] = UNSAFE_CODE
-            failed += 1
+                largest = max(largest, abs(demands[block + r, i]))
+            peak[r] = largest
+            scale = 1.0 / largest if largest > 0.0 else 0.0
+            for i in range(k):
+                xs[i, r] = demands[block + r, i] * scale
+        for r in range(TREE_BLOCK):
+            best[r] = -np.inf
+            facet[r] = 0
+        for q in range(count):
+            plus, minus = inverse[q, 0], inverse[q, 1]
+            h = root[0, q]
+            for r in range(TREE_BLOCK):
+                s[r] = h * xs[0, r]
+            for i in range(1, k):
+                h = root[i, q]
+                for r in range(TREE_BLOCK):
+                    s[r] += h * xs[i, r]
+            for r in range(TREE_BLOCK):
+                up, down = s[r] * plus, -s[r] * minus
+                value = max(up, down)
+                side = 2 * q + (1 if down > up else 0)
+                better = value > best[r]
+                best[r] = value if better else best[r]
+                facet[r] = side if better else facet[r]
+        for r in range(rows):
+            row = block + r
+            if peak[r] == 0.0:
+                for j in range(m):
+                    out[row, j] = 0.0
+                codes[row] = OPTIMAL
+                continue
+            link = child[facet[r] // 2, facet[r] % 2]
+            while link >= 0:  # a nested node: scan its planes
+                top, chosen = -np.inf, 0
+                for q in range(first[link], first[link + 1]):
+                    value = 0.0
+                    for i in range(k):
+                        value += normals[q, i] * xs[i, r]
+                    up, down = value * inverse[q, 0], -value * inverse[q, 1]
+                    score = max(up, down)
+                    side = 2 * q + (1 if down > up else 0)
+                    better = score > top
+                    top = score if better else top
+                    chosen = side if better else chosen
+                link = child[chosen // 2, chosen % 2]
+            leaf = -1 - link
+            t = best[r]
+            factor = peak[r] if peak[r] * t <= 1.0 else 1.0 / t
+            for j in range(m):
+                thrust[j] = 0.0
+            for i in range(k):
+                xi = xs[i, r]
+                for j in range(m):
+                    thrust[j] += maps[leaf, i, j] * xi
+            safe = 0.0 <= t < np.inf
+            for j in range(m):
+                value = min(max(thrust[j] * factor, lower[j]), upper[j])
+                out[row, j] = value
+                safe &= lower[j] <= value <= upper[j]  # NaN fails: the safety net's check, in the kernel
+            if safe:
+                codes[row] = DIRECTION_PRESERVED if peak[r] * t > 1.0 else OPTIMAL
+            else:
+                codes[row] = UNSAFE_CODE
+                failed += 1
     return failed
 
 
-@_jit
-def _composed_batch(
-    normals: np.ndarray,
-    inverse: np.ndarray,
-    maps: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    demands: np.ndarray,
-    out: np.ndarray,
-    codes: np.ndarray,
-) -> int:  # pragma: no cover - compiled
-    """:func:`_composed_rows` over every row, on this thread."""
-    return _composed_rows(normals, inverse, maps, lower, upper, demands, out, codes, 0, demands.shape[0])
+# ------------------------------------------------------------------------------------------ the driver
+
+#: Whether large batches are spread over threads (the kernels release the GIL). Measured on the 2-core
+#: development machine at load 12-13 (other jobs on both cores): the same CPU time and wall time with
+#: and without threads at N = 1e6 (benchmarks.speed), so they cost nothing there; on idle cores they
+#: divide the wall time (not measured here). False: every batch on the calling thread.
+PARALLEL = True
+#: Rows per chunk handed to a thread (and the fewest rows worth a second thread).
+CHUNK_ROWS = 65_536
+_POOL: list[ThreadPoolExecutor] = []
+_POOL_LOCK = [threading.Lock()]
 
 
-@_parallel
-def _composed_batch_parallel(
-    normals: np.ndarray,
-    inverse: np.ndarray,
-    maps: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    demands: np.ndarray,
-    out: np.ndarray,
-    codes: np.ndarray,
-) -> int:  # pragma: no cover - compiled
-    """:func:`_composed_batch` in blocks over numba's threads (as :func:`_batch_parallel`)."""
-    rows = demands.shape[0]
-    blocks = (rows + PARALLEL_BLOCK - 1) // PARALLEL_BLOCK
-    failed = np.zeros(blocks, dtype=np.int64)
-    for block in numba.prange(blocks):
-        first = block * PARALLEL_BLOCK
-        end = min(first + PARALLEL_BLOCK, rows)
-        failed[block] = _composed_rows(normals, inverse, maps, lower, upper, demands, out, codes, first, end)
-    return int(failed.sum())
+def _forget_pool() -> None:
+    """In a forked child: the parent's pool threads (and the lock's holder) do not exist there."""
+    _POOL.clear()
+    _POOL_LOCK[0] = threading.Lock()
 
 
-def _spread(serial: Any, parallel: Any, rows: int, *arguments: Any) -> int:
-    """``parallel(*arguments)`` for large batches when :data:`PARALLEL`, numba has threads and no other
-    call holds the parallel kernels (numba's default threading layer is not re-entrant), else
-    ``serial(*arguments)``; rows are independent and computed by the same code, so the answer is the same
-    either way."""
-    wanted = PARALLEL and rows >= 2 * PARALLEL_BLOCK and numba.get_num_threads() > 1
-    if wanted and _PARALLEL_LOCK.acquire(False):
-        try:
-            return int(parallel(*arguments))
-        finally:
-            _PARALLEL_LOCK.release()
-    return int(serial(*arguments))
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_pool)
 
 
-def composed_batch(
-    normals: np.ndarray,
-    inverse: np.ndarray,
-    maps: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    demands: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, int]:
-    """(thrust (N, m), codes (N,) int8, failed) for finite rows (N, k) over composed maps (see
-    :func:`_composed_rows`, C-contiguous arrays); codes as :meth:`Compiled.batch`."""
-    rows = demands.shape[0]
-    out = np.empty((rows, maps.shape[1]))
-    codes = np.empty(rows, dtype=np.int8)
-    x = np.ascontiguousarray(demands, dtype=float)
-    arguments = (normals, inverse, maps, lower, upper, x, out, codes)
-    return out, codes, _spread(_composed_batch, _composed_batch_parallel, rows, *arguments)
+def threads() -> int:
+    """Threads for a large batch: the CPUs this process may run on, when :data:`PARALLEL`."""
+    return len(os.sched_getaffinity(0)) if PARALLEL and hasattr(os, "sched_getaffinity") else 1
+
+
+def _pool() -> ThreadPoolExecutor:
+    with _POOL_LOCK[0]:
+        if not _POOL:
+            _POOL.append(ThreadPoolExecutor(threads(), thread_name_prefix="auv-alloc-kernel"))
+        return _POOL[0]
+
+
+def run_rows(kernel: Callable[..., int], arguments: tuple[Any, ...], rows: int) -> int:
+    """``kernel(*arguments, first, end)`` over rows 0..rows-1 (either row kernel: :func:`_rows` or
+    :func:`_tree_rows`), in chunks of :data:`CHUNK_ROWS` over :func:`threads` threads when there are at
+    least two chunks; returns how many rows failed their check. Rows are independent and each is computed
+    by the same code into its own row of the outputs, so the answer does not depend on the threads."""
+    if threads() < 2 or rows < 2 * CHUNK_ROWS:
+        return int(kernel(*arguments, 0, rows))
+    starts = range(0, rows, CHUNK_ROWS)
+    futures = [_pool().submit(kernel, *arguments, a, min(a + CHUNK_ROWS, rows)) for a in starts]
+    return sum(int(future.result()) for future in futures)
+
+
+class Tree(NamedTuple):
+    """A plan's composed tree (:func:`_compose`) and its root's normals transposed, for :func:`_tree_rows`."""
+
+    first: np.ndarray
+    child: np.ndarray
+    normals: np.ndarray
+    root: np.ndarray
+    inverse: np.ndarray
+    maps: np.ndarray
 
 
 @_jit
@@ -634,9 +757,9 @@ def _into(
     about a third of a call)."""
     k, m = ints[_K], ints[_M]
     weights = plan[plan.shape[0] - m :].reshape(1, m)
-    x, residual, scores = np.empty(k), np.empty(k), np.empty(ints[_BUFFER])
+    work, scores = _scratch(ints)
     demands = demand.reshape(1, k)
-    return _one(ints, floats, plan, weights, True, demands, out.reshape(1, m), 0, x, residual, scores)
+    return _one(ints, floats, plan, weights, True, demands, out.reshape(1, m), 0, work, scores)
 
 
 class Compiled:
@@ -645,6 +768,11 @@ class Compiled:
     def __init__(self, tables: FlatTables, support: np.ndarray) -> None:
         self.ints, self.floats = pack(tables, support)
         self.thrusters = tables.thrusters
+        self.tree_size = tree_size(tables)
+        entries = self.tree_size[2] * tables.dofs * tables.thrusters
+        #: Whether a plan of these tables composes its tree for batches (the root is small enough to be
+        #: scanned, not walked, and the maps fit :data:`TREE_ENTRIES`).
+        self.composes = int(self.ints[_WALK]) == 0 and entries <= TREE_ENTRIES
 
     def bound(self, plan: np.ndarray) -> Callable[[np.ndarray, np.ndarray], float]:
         """The kernel with the plan's arrays bound (``plan`` with offsets and weights): ``bound(plan)(demand,
@@ -656,26 +784,47 @@ class Compiled:
         self, plan: np.ndarray, weights: np.ndarray, demands: np.ndarray, use_offsets: bool = True
     ) -> tuple[np.ndarray, np.ndarray]:
         """(thrust (N, m), t* (N,)) for rows with weights (N, m) or one (m,) vector, like
-        kernel.evaluate_many (``use_offsets`` False: the plan has none, computed per row and level)."""
-        rows = demands.shape[0]
-        out = np.empty((rows, self.thrusters))
-        optimum = np.empty(rows)
-        w = np.ascontiguousarray(weights, dtype=float).reshape(-1, self.thrusters)
-        x = np.ascontiguousarray(demands, dtype=float)
-        _many(self.ints, self.floats, plan, w, use_offsets, x, out, optimum)
-        return out, optimum
+        kernel.evaluate_many (``use_offsets`` False: the plan has none, computed per row and level); t*
+        is :data:`UNSAFE` where the thrust failed its check."""
+        thrust, optimum, _, _ = self._run(plan, weights, demands, use_offsets)
+        return thrust, optimum
 
     def batch(
         self, plan: np.ndarray, weights: np.ndarray, demands: np.ndarray, use_offsets: bool = True
     ) -> tuple[np.ndarray, np.ndarray, int]:
         """(thrust (N, m), codes (N,) int8, failed): as :meth:`many`, with each row's outcome code
         (:data:`OPTIMAL`, :data:`DIRECTION_PRESERVED`, :data:`UNSAFE_CODE` where the thrust failed its
-        check) and how many failed. ``demands`` must be finite (checked by the caller). Large batches are
-        spread over numba's threads (:func:`_spread`)."""
+        check) and how many failed. ``demands`` must be finite (checked by the caller)."""
+        thrust, _, codes, failed = self._run(plan, weights, demands, use_offsets)
+        return thrust, codes, failed
+
+    def _run(
+        self, plan: np.ndarray, weights: np.ndarray, demands: np.ndarray, use_offsets: bool
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """(thrust, t*, codes, failed) of :func:`_rows` over every row, spread by :func:`run_rows`."""
         rows = demands.shape[0]
-        out = np.empty((rows, self.thrusters))
-        codes = np.empty(rows, dtype=np.int8)
+        out, optimum, codes = np.empty((rows, self.thrusters)), np.empty(rows), np.empty(rows, dtype=np.int8)
         w = np.ascontiguousarray(weights, dtype=float).reshape(-1, self.thrusters)
         x = np.ascontiguousarray(demands, dtype=float)
-        arguments = (self.ints, self.floats, plan, w, use_offsets, x, out, codes)
-        return out, codes, _spread(_batch, _batch_parallel, rows, *arguments)
+        arguments = (self.ints, self.floats, plan, w, use_offsets, x, out, optimum, codes)
+        return out, optimum, codes, run_rows(_rows, arguments, rows)
+
+    def tree(self, plan: np.ndarray) -> Tree | None:
+        """The plan's composed tree (``plan`` with offsets and weights), or None where it does not
+        compose (:attr:`composes`)."""
+        if not self.composes:
+            return None
+        first, child, normals, inverse, maps = _compose(self.ints, self.floats, plan, *self.tree_size)
+        root = np.ascontiguousarray(normals[first[0] : first[1]].T)
+        return Tree(first, child, normals, root, inverse, maps)
+
+    @staticmethod
+    def tree_batch(
+        tree: Tree, lower: np.ndarray, upper: np.ndarray, demands: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, int]:
+        """:meth:`batch` over a composed tree (:meth:`tree`), with the static bounds."""
+        rows = demands.shape[0]
+        out = np.empty((rows, tree.maps.shape[2]))
+        codes = np.empty(rows, dtype=np.int8)
+        x = np.ascontiguousarray(demands, dtype=float)
+        return out, codes, run_rows(_tree_rows, (*tree, lower, upper, x, out, codes), rows)

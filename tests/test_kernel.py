@@ -7,6 +7,9 @@ the compiled kernel equal to the numpy one; and the linf defects of issue 16 as 
 
 from __future__ import annotations
 
+import os
+import signal
+
 import numpy as np
 import pytest
 
@@ -476,25 +479,81 @@ def test_a_batch_row_that_fails_the_check_is_answered_by_the_net_and_the_rest_ar
 
 
 @pytest.mark.skipif(not kernel_numba.AVAILABLE, reason="numba is not installed (the [numba] extra)")
-@pytest.mark.parametrize("name", ["odin", "generic-6x8", "heavy"])
+@pytest.mark.parametrize("name", ["odin", "generic-6x8", "heavy", "random-6x12"])
 def test_batches_spread_over_threads_equal_the_single_thread_kernel(name, monkeypatch):
-    """With PARALLEL, rows beyond 2 PARALLEL_BLOCK go to the parallel kernel (the composed one on flat
-    layouts): the same rows as the one-thread kernel, per-row weights too."""
-    monkeypatch.setattr(kernel_numba, "PARALLEL", True)
+    """With more than one thread, batches of at least two chunks are spread over them (the tree kernel on
+    odin, generic-6x8 and the Heavy, the walking tables kernel on random-6x12): the same rows as the
+    one-thread tables kernel, per-row weights too."""
+    monkeypatch.setattr(kernel_numba, "CHUNK_ROWS", 1000)
     b = LAYOUTS[name]
     weights, lower, upper = _case(b, 3)
     rng = np.random.default_rng(4)
-    rows = 2 * kernel_numba.PARALLEL_BLOCK + 17
+    rows = 5 * kernel_numba.CHUNK_ROWS + 17
     demands = _demands(b, weights, lower, upper, rng, rows)
     linf = allocators.create("linf", b, bounds=(lower, upper))
-    table_map = linf.prepare(weights).map
+    monkeypatch.setattr(kernel_numba, "threads", lambda: 1)
+    one, optimum = linf.prepare(weights).map.solve_many(demands)  # the tables kernel on this thread
+    monkeypatch.setattr(kernel_numba, "threads", lambda: 3)
+    calls = []
+    submit = kernel_numba.ThreadPoolExecutor.submit
+    monkeypatch.setattr(
+        kernel_numba.ThreadPoolExecutor, "submit", lambda pool, *a: calls.append(a[-1]) or submit(pool, *a)
+    )
     spread = linf.allocate_many(demands, weights)
-    one, optimum = table_map.solve_many(demands)  # the one-thread tables kernel
+    assert len(calls) == 6 and calls[-1] == rows
     np.testing.assert_allclose(spread.thrust, one, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(spread.outcome, np.where(optimum > 1.0, 4, 0))
     per_row = rng.uniform(0.3, 1.0, size=(rows, b.shape[1]))
     many = linf.allocate_many(demands, per_row)
-    for row in range(0, rows, 4099):
+    for row in range(0, rows, 1009):
         np.testing.assert_allclose(
             many.thrust[row], linf.prepare(per_row[row]).thrust(demands[row]), atol=1e-12
         )
+
+
+@pytest.mark.skipif(not kernel_numba.AVAILABLE, reason="numba is not installed (the [numba] extra)")
+@pytest.mark.parametrize("name", sorted(LAYOUTS))
+def test_the_composed_tree_equals_the_numpy_kernel_with_dead_weights_and_asymmetric_bounds(name, monkeypatch):
+    """Batches of at least as many rows as the tree has leaves go through the plan's composed tree (every
+    layout but the walking random-6x12 and the 90-degree frame, whose maps exceed TREE_ENTRIES): the same
+    thrust and codes as the numpy kernel, zero rows and huge rows included."""
+    b = LAYOUTS[name]
+    structure = kernel.structure(b, -np.ones(b.shape[1]), np.ones(b.shape[1]))
+    compiled = kernel_numba.Compiled(structure.tables, structure.support)
+    assert compiled.composes == (name not in ("random-6x12", "vectored-6dof-90deg"))
+    rows = max(compiled.tree_size[2], 400)
+    for seed in (1, 2):  # seed 1 kills a thruster where that keeps every DOF
+        weights, lower, upper = _case(b, seed)
+        demands = _demands(b, weights, lower, upper, np.random.default_rng(seed), rows)
+        demands[0], demands[1] = 0.0, 1e200 * demands[2]
+        answers = {}
+        for compiled_path in (True, False):
+            monkeypatch.setattr(kernel_map, "COMPILED", compiled_path)
+            linf = allocators.create("linf", b, bounds=(lower, upper))
+            batch = linf.allocate_many(demands, weights)
+            answers[compiled_path] = batch.thrust, batch.outcome
+            if compiled_path:
+                table_map = linf._plans(weights).map  # the plan the batch used
+                assert (table_map.__dict__.get("_tree") is not None) == compiled.composes
+        np.testing.assert_allclose(answers[True][0], answers[False][0], atol=1e-12)
+        np.testing.assert_array_equal(answers[True][1], answers[False][1])
+        for row in range(0, rows, max(rows // 6, 1)):
+            _assert_exact(b, weights, lower, upper, demands[row], answers[True][0][row])
+
+
+@pytest.mark.skipif(not kernel_numba.AVAILABLE or not hasattr(os, "fork"), reason="numba and os.fork")
+def test_a_process_forked_after_a_threaded_batch_spreads_its_own_batches(monkeypatch):
+    """The pool's threads do not survive a fork: the child makes its own pool instead of waiting forever
+    on the parent's (the child is killed after 60 s if it hangs)."""
+    monkeypatch.setattr(kernel_numba, "threads", lambda: 2)
+    monkeypatch.setattr(kernel_numba, "CHUNK_ROWS", 1000)
+    linf = allocators.create("linf", ODIN)
+    demands = np.random.default_rng(8).uniform(-0.6, 0.6, size=(5000, 3))
+    expected = linf.allocate_many(demands).thrust
+    assert kernel_numba._POOL
+    child = os.fork()
+    if child == 0:  # pragma: no cover - the child process
+        signal.alarm(60)
+        os._exit(0 if np.allclose(linf.allocate_many(demands).thrust, expected, rtol=0, atol=1e-15) else 3)
+    _, status = os.waitpid(child, 0)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
