@@ -2,6 +2,8 @@
 
     python .ci/mutation.py allocators/pseudo_inverse.py [--jobs 2]
     python .ci/mutation.py plant/rigid_body.py --only 'plant.rigid_body.x__six__mutmut_*'
+    python .ci/mutation.py allocators/exact.py --scratch /tmp/mutation-exact   # keep mutmut's state
+    python .ci/mutation.py allocators/exact.py --only 'allocators.exact.x_*' --tests tests/test_exact.py
     python .ci/mutation.py --list
 
 Not part of CI (it is CPU-heavy: one test run per mutant). For each module it copies the checkout's
@@ -9,7 +11,9 @@ tracked files into a scratch directory (so runs of different modules never share
 folder, and the checkout stays clean), writes mutmut's ``[mutmut]`` section there with the module as the
 only source to mutate and :data:`MODULES`' tests as the test selection, runs ``mutmut run`` and prints
 ``mutmut results`` (the surviving mutants). mutmut also runs, per mutant, only the tests that executed
-the mutated function in its first, statistics-gathering run.
+the mutated function in its first, statistics-gathering run; a root ``conftest.py`` (:data:`ORDER`) runs
+them fastest first, by the durations of that run, so that ``-x`` stops a killed mutant early. A mutant
+is timed out after ``2 TIMEOUT_MULTIPLIER (t + 1)`` CPU seconds, t its tests' clean duration.
 
 Equivalent mutants (no test can kill them: the program's behaviour does not change) are listed in
 :data:`EQUIVALENT` with the reason, so that the kill rate is counted over the others.
@@ -18,6 +22,7 @@ Equivalent mutants (no test can kill them: the program's behaviour does not chan
 from __future__ import annotations
 
 import argparse
+import contextlib
 import shutil
 import subprocess
 import sys
@@ -44,7 +49,6 @@ MODULES: dict[str, tuple[str, ...]] = {
     "allocators/exact.py": (  # the 2000-case LP agreement runs in its 48-case form here
         "tests/test_exact.py",
         "--deselect=tests/test_exact.py::test_map_agrees_with_independent_lp_on_random_faults_bounds_and_demands",
-        "--deselect=tests/test_exact.py::test_degenerate_faces_give_the_lexicographic_minimax_thrust",
     ),
     "plant/rigid_body.py": (
         "tests/test_rigid_body.py",
@@ -58,6 +62,66 @@ MODULES: dict[str, tuple[str, ...]] = {
         "test_in_the_closed_loop_each_rows_delivered_thrust_already_answers_that_rows_command",
     ),
 }
+#: The scratch checkout's root conftest. (1) mutmut hands each mutant's tests over in set order; this
+#: sorts them by their durations in mutmut's statistics run (the cheapest first), so ``-x`` stops a killed
+#: mutant early. (2) The oracles of ``tests/oracles.py`` are pure functions of their arguments that share
+#: no code with the package (scipy's HiGHS on the test's own inputs), so their answers are memoised on
+#: disk across mutants, keyed by the pickled arguments: a surviving mutant then costs only the code under
+#: test, not 50 bisection LPs per case again. An argument computed by a mutant is a new key, computed fresh.
+ORDER = '''"""Written by .ci/mutation.py (see ORDER there): tests fastest first, tests.oracles memoised."""
+import functools
+import hashlib
+import json
+import os
+import pickle
+from pathlib import Path
+
+from tests import oracles
+
+MEMO = Path("oracle-memo").resolve()
+MEMO.mkdir(exist_ok=True)
+
+
+def _memoised(function):
+    @functools.wraps(function)
+    def memoised(*args, **kwargs):
+        key = pickle.dumps((function.__name__, args, sorted(kwargs.items())), protocol=4)
+        path = MEMO / hashlib.sha256(key).hexdigest()
+        if path.is_file():
+            return pickle.loads(path.read_bytes())
+        value = function(*args, **kwargs)
+        temporary = path.with_suffix(f".{os.getpid()}")
+        temporary.write_bytes(pickle.dumps(value))
+        temporary.replace(path)
+        return value
+
+    return memoised
+
+
+for _name in ORACLES:
+    setattr(oracles, _name, _memoised(getattr(oracles, _name)))
+
+
+def pytest_collection_modifyitems(items):
+    stats = Path("mutmut-stats.json")
+    if stats.is_file():
+        durations = json.loads(stats.read_text()).get("duration_by_test", {})
+        items.sort(key=lambda item: durations.get(item.nodeid, 0.0))
+'''
+#: The memoised oracles (each a pure function of its arguments; see ORDER).
+ORACLES: tuple[str, ...] = (
+    "linprog_linf",
+    "utilisation_lp",
+    "durham_lambda",
+    "lexicographic_minimax",
+    "box_utilisation_bisection",
+    "least_l1_residual",
+    "distinct_hyperplanes",
+)
+#: mutmut's CPU-time limit per mutant is 2 x this x (the tests' clean duration + 1 s); mutmut's default 15
+#: let each looping mutant burn minutes. The clean duration is wall time on a loaded machine, so 3 still
+#: leaves a mutant that runs its tests at the clean speed twice the time it needs.
+TIMEOUT_MULTIPLIER = 3.0
 #: Mutants that change nothing observable, by mutmut name, with the reason (judged by reading each diff).
 _PROMOTED = "integer bounds are promoted to float by the first arithmetic, low + (high - low) U: same results"
 EQUIVALENT: dict[str, str] = {
@@ -161,29 +225,46 @@ def config(module: str, tests: tuple[str, ...]) -> str:
         "[mutmut]",
         f"source_paths = {package}",
         f"only_mutate = {module}",
-        f"also_copy =\n    {others}",
-        "pytest_add_cli_args =\n    -p\n    no:nbmake\n    -o\n    addopts=\n    -q\n    -x",
+        f"also_copy =\n    {others}\n    conftest.py",
+        f"timeout_multiplier = {TIMEOUT_MULTIPLIER}",
+        "pytest_add_cli_args =\n    "
+        + "\n    ".join(["-p", "no:nbmake", "-p", "no:cacheprovider", "-o", "addopts=", "-q", "-x"]),
         "pytest_add_cli_args_test_selection =\n    " + "\n    ".join(tests),
     ]
     return "\n".join(lines) + "\n"
 
 
-def run(module: str, jobs: int, only: tuple[str, ...] = ()) -> int:
+def run(
+    module: str,
+    jobs: int,
+    only: tuple[str, ...] = (),
+    scratch: str | None = None,
+    tests: tuple[str, ...] = (),
+) -> int:
     """Mutate ``module`` in a scratch copy of the checkout (only the mutants named or matched by the
-    ``only`` globs, if any); print the survivors and the counts; mutmut's exit code."""
+    ``only`` globs, if any); print the survivors and the counts; mutmut's exit code.
+
+    ``scratch``: a directory to keep (mutmut's results and statistics stay there, so a second call only
+    tests what changed or what ``only`` names); by default a temporary one, removed afterwards.
+    ``tests``: pytest arguments in place of :data:`MODULES`' selection (e.g. every test file that touches the
+    module, to re-test the survivors of a run with the fast selection).
+    """
     if module not in MODULES:
         raise SystemExit(f"no test selection for {module!r}; known: {', '.join(MODULES)}")
     tracked = subprocess.run(
         ["git", "ls-files"], cwd=ROOT, check=True, capture_output=True, text=True
     ).stdout.split()
-    with tempfile.TemporaryDirectory(prefix="mutation-") as scratch:
+    with contextlib.ExitStack() as stack:
+        if scratch is None:
+            scratch = stack.enter_context(tempfile.TemporaryDirectory(prefix="mutation-"))
         work = Path(scratch)
         for name in tracked:
             target = work / name
             target.parent.mkdir(parents=True, exist_ok=True)
             if (ROOT / name).is_file():
                 shutil.copy2(ROOT / name, target)
-        (work / "setup.cfg").write_text(config(module, MODULES[module]))
+        (work / "setup.cfg").write_text(config(module, tests or MODULES[module]))
+        (work / "conftest.py").write_text(ORDER.replace("ORACLES", repr(ORACLES)))
         mutmut = [sys.executable, "-m", "mutmut"]
         code = subprocess.run(
             [*mutmut, "run", "--max-children", str(jobs), *only], cwd=work, check=False
@@ -214,12 +295,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=2, help="mutants tested at once (default 2)")
     parser.add_argument("--list", action="store_true", help="the modules and their tests")
     parser.add_argument("--only", nargs="+", default=(), help="mutant names or globs to test (default all)")
+    parser.add_argument("--scratch", metavar="DIR", help="keep mutmut's state here (default: temporary)")
+    parser.add_argument("--tests", nargs="+", default=(), help="pytest arguments instead of MODULES'")
     args = parser.parse_args(argv)
     if args.list or args.module is None:
         for module, tests in MODULES.items():
             print(f"{module}: {' '.join(tests)}")
         return 0
-    return run(args.module, args.jobs, tuple(args.only))
+    return run(args.module, args.jobs, tuple(args.only), args.scratch, tuple(args.tests))
 
 
 if __name__ == "__main__":
