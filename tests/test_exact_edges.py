@@ -8,10 +8,14 @@ under a second) so that the mutation run can afford it once per mutant.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
+from scipy.spatial import ConvexHull
 
-from allocators.exact import ExactMap
+from allocators import exact as module
+from allocators.exact import MAX_CORNERS, ExactMap, LpResult, attainable
 from allocators.odin import ODIN_EFFECTIVENESS
 from tests.oracles import utilisation_lp
 
@@ -76,3 +80,108 @@ def test_a_huge_controllable_demand_on_a_layout_short_of_a_dof_is_scaled_into_th
     rows, optima = exact.solve_many(np.array([size * direction]))
     np.testing.assert_allclose(rows[0], thrust, rtol=0, atol=1e-12)
     assert optima[0] == pytest.approx(size * t_unit, rel=1e-9)
+
+
+def test_the_controllable_part_is_judged_against_range_tol_of_the_demands_own_size():
+    """tau = n + eps r (n normal to range(B W), r in it, |tau| = 1, largest entry 1/sqrt 2): the part in
+    the range counts as rounding noise up to RANGE_TOL = 1e-9 of |tau|, on solve and solve_many alike."""
+    a = ODIN_EFFECTIVENESS * TWO_DEAD
+    exact = ExactMap.build(ODIN_EFFECTIVENESS, TWO_DEAD)
+    normal = _off_range_direction(a)
+    inside = a @ np.array([1.0, 0.0, 0.0, 0.0])
+    inside -= (inside @ normal) * normal
+    inside /= np.linalg.norm(inside)
+    below, above = normal + 0.8e-9 * inside, normal + 1.2e-9 * inside
+    assert np.abs(below).max() == pytest.approx(2**-0.5, rel=1e-6)  # scaled by 1/0.707 inside solve
+    np.testing.assert_array_equal(exact.solve(below)[0], np.zeros(4))
+    np.testing.assert_array_equal(exact.solve_many(below[None])[0], np.zeros((1, 4)))
+    thrust, optimum = exact.solve(above)
+    np.testing.assert_allclose(a @ thrust, 1.2e-9 * inside, rtol=0, atol=1e-15)  # to rounding
+    assert optimum > 0.0
+    np.testing.assert_allclose(exact.solve_many(above[None])[0][0], thrust, rtol=1e-9, atol=0)
+
+
+def test_a_batch_gauge_is_a_float_array_even_with_every_thruster_dead():
+    gauge = attainable(ODIN_EFFECTIVENESS, np.zeros(4)).gauge(np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]]))
+    assert gauge.dtype == np.float64
+    np.testing.assert_array_equal(gauge, [0.0, np.inf])
+
+
+def test_a_demand_exactly_on_the_boundary_is_contained_with_zero_tolerance():
+    """B = [1 1], bounds [-1, 1]: Z = [-2, 2], and the gauge of 2 is exactly 1 (g = 1/2, a power of two)."""
+    zone = attainable(np.array([[1.0, 1.0]]))
+    assert zone.gauge([2.0]) == 1.0
+    assert zone.contains([2.0], tol=0.0) is True
+    assert zone.contains([-2.0], tol=0.0) is True
+    assert zone.contains([2.0 + 1e-12], tol=0.0) is False
+
+
+def test_vertex_enumeration_admits_exactly_max_corners_and_matches_scipys_hull():
+    """14 live thrusters in 2-D: 2^14 = MAX_CORNERS corners, enumerated; the vertices are scipy's hull."""
+    b = np.random.default_rng(12).normal(size=(2, 14))
+    assert MAX_CORNERS == 2**14
+    vertices = attainable(b).vertices()
+    corners = np.array(list(itertools.product((-1.0, 1.0), repeat=14))) @ b.T
+    hull = corners[ConvexHull(corners).vertices]
+    assert len(vertices) == len(hull) == 28  # a zonogon of 14 generators in general position: 2 n vertices
+    assert np.linalg.norm(hull[:, None] - vertices[None], axis=2).min(axis=1).max() < 1e-12
+
+
+def test_every_block_of_512_corners_is_judged_including_the_corner_just_past_the_first_block():
+    """Column 0 points to +x, the other nine to -x: the corner (upper, lower, ..., lower), which is the
+    513th of itertools.product's order (index 512), maximises x and so is a vertex (scipy's hull agrees)."""
+    b = np.random.default_rng(5).normal(size=(3, 10))
+    b[0, 0], b[0, 1:] = abs(b[0, 0]), -np.abs(b[0, 1:])
+    vertices = attainable(b).vertices()
+    corners = np.array(list(itertools.product((-1.0, 1.0), repeat=10))) @ b.T
+    assert np.linalg.norm(vertices - corners[512], axis=1).min() < 1e-12
+    hull = corners[ConvexHull(corners).vertices]
+    assert len(vertices) == len(hull)
+    assert np.linalg.norm(hull[:, None] - vertices[None], axis=2).min(axis=1).max() < 1e-12
+
+
+@pytest.mark.parametrize("factor", [1e-9, 1e9])
+def test_the_vertices_scale_with_the_effectiveness(factor):
+    """Z(c B) = c Z(B): the 14 vertices of Odin's zonotope, times c (every tolerance is relative)."""
+    reference = attainable(ODIN_EFFECTIVENESS).vertices()
+    scaled = attainable(factor * ODIN_EFFECTIVENESS).vertices() / factor
+    assert scaled.shape == reference.shape == (14, 3)
+    assert np.linalg.norm(scaled[:, None] - reference[None], axis=2).min(axis=1).max() < 1e-12
+
+
+def test_a_failed_lp_fallback_raises_naming_the_lps_status(monkeypatch):
+    def failing(a, tau, lower, upper, box_lower=None, box_upper=None):
+        return LpResult(np.zeros(a.shape[1]), float("nan"), -tau, "failed: HiGHS gave up", False)
+
+    monkeypatch.setattr(module, "MAX_FACETS", 10)
+    monkeypatch.setattr(module, "linf_lp", failing)
+    exact = module.ExactMap.build(ODIN_EFFECTIVENESS)
+    assert not exact.explicit
+    with pytest.raises(RuntimeError, match=r"^the LP fallback failed: failed: HiGHS gave up$"):
+        exact.solve(np.array([0.1, 0.2, 0.3]))
+
+
+def test_each_facet_marks_the_thrusters_in_its_plane_and_never_a_dead_one():
+    """Odin's 4 columns in general position in 3-D: each plane holds exactly 2 of them (hand count) and each
+    of the C(4, 2) = 6 pairs spans one plane, i.e. two facets (+h, -h). With thruster 3 dead, the 3 live
+    columns span C(3, 2) = 3 planes of 2 live columns each, and the dead one is in none."""
+    facets = attainable(ODIN_EFFECTIVENESS).facets
+    assert facets.in_plane.dtype == bool and facets.in_plane.shape == (12, 4)
+    assert np.all(facets.in_plane.sum(axis=1) == 2)
+    pairs = sorted(tuple(np.flatnonzero(row)) for row in facets.in_plane)
+    assert pairs == sorted(2 * list(itertools.combinations(range(4), 2)))
+    for normal, row in zip(facets.normals, facets.in_plane, strict=True):  # numpy: h . b_i = 0 in the plane
+        np.testing.assert_allclose(normal @ ODIN_EFFECTIVENESS[:, row], 0.0, atol=1e-12)
+    weights = np.array([1.0, 0.5, 1.0, 0.0])
+    zone = attainable(ODIN_EFFECTIVENESS, weights)
+    np.testing.assert_array_equal(zone.weights, weights)
+    assert not zone.facets.in_plane[:, 3].any()
+    assert np.all(zone.facets.in_plane.sum(axis=1) == 2)
+
+
+def test_a_batch_with_every_one_of_65_thrusters_dead_is_zero_on_the_grouped_path():
+    """More than FLAT_LIMIT = 64 thruster entries: the batch goes through the grouped path, with one map."""
+    exact = ExactMap.build(np.random.default_rng(1).normal(size=(2, 65)), np.zeros(65))
+    thrust, optimum = exact.solve_many(np.array([[0.3, -0.2], [0.0, 0.0], [5.0, 1.0]]))
+    np.testing.assert_array_equal(thrust, np.zeros((3, 65)))
+    np.testing.assert_array_equal(optimum, np.zeros(3))
