@@ -197,8 +197,46 @@ EQUIVALENT: dict[str, str] = {
     ),
     **dict.fromkeys(
         [f"allocators.exact.x_direction_preserving__mutmut_{n}" for n in (3, 5)]
-        + [f"allocators.exact.x__as_rows__mutmut_{n}" for n in (3, 5)],
+        + [f"allocators.exact.x__as_rows__mutmut_{n}" for n in (3, 5)]
+        + [f"allocators.exact.xǁExactMapǁsolve__mutmut_{n}" for n in (3, 5)]
+        + [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (3, 5)],
         "numbers without dtype=float: the first division or product by float bounds or maps makes them float",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁExactMapǁsolve__mutmut_{n}" for n in (9, 11)],
+        "max of a demand without initial=0: a demand has k >= 1 entries, so the same peak",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (18, 19, 20, 23, 24, 28, 29, 30, 31)],
+        "another positive block size: rows are solved independently, so any blocking gives the same rows",
+    ),
+    "allocators.exact.xǁExactMapǁsolve__mutmut_13": (
+        "peak = max(|tau|, 1): demands below 1 go unscaled; the map is positively homogeneous, so the same "
+        "thrust to rounding (the scaling only guards against overflow; subnormal demands round alike)"
+    ),
+    "allocators.exact.xǁExactMapǁsolve__mutmut_51": (
+        "t* < 1 vs <= 1: at t* = 1 exactly t = 1 / peak, so the factors peak and 1 / t agree to one rounding"
+    ),
+    "allocators.exact.xǁAttainableǁgauge__mutmut_23": (
+        "rank 0, |x| > 1 vs > 0: off_range then sets every nonzero row to inf alike"
+    ),
+    "allocators.exact.xǁAttainableǁvertices__mutmut_39": (
+        "score > vs >= 1 - 1e-9: differ only for a corner whose score equals 1 - 1e-9 to the last bit"
+    ),
+    "allocators.exact.xǁExactMapǁ_uncontrollable__mutmut_4": (
+        "rank 0 judged controllable: the map of rank 0 is zero, so the thrust and t are zero anyway"
+    ),
+    "allocators.exact.xǁExactMapǁ_uncontrollable__mutmut_7": (
+        "< vs <= RANGE_TOL |x|: differ only when both norms are equal to the last bit (x = 0 returns earlier)"
+    ),
+    "allocators.exact.x__grouped__mutmut_13": (
+        "bincount without minlength: only trailing zero counts go missing, and flatnonzero skips zeros alike"
+    ),
+    "allocators.exact.x__grouped__mutmut_22": (
+        "each facet's slice runs to the end: later facets (ascending) overwrite the extra rows, same result"
+    ),
+    "allocators.exact.xǁExactMapǁ_rows__mutmut_1": (
+        "the flat path skipped: a faster route to the same M_f tau as the grouped path (equal to rounding)"
     ),
     **dict.fromkeys(
         [f"allocators.exact.x_direction_preserving__mutmut_{n}" for n in (8, 10, 19)],

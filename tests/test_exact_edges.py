@@ -17,7 +17,7 @@ from scipy.spatial import ConvexHull
 from allocators import exact as module
 from allocators.exact import MAX_CORNERS, ExactMap, LpResult, attainable
 from allocators.odin import ODIN_EFFECTIVENESS
-from tests.oracles import utilisation_lp
+from tests.oracles import distinct_hyperplanes, utilisation_lp
 
 #: Odin with thrusters 2 and 3 dead: B W has rank 2 (its range is span(a_0, a_1)).
 TWO_DEAD = np.array([1.0, 1.0, 0.0, 0.0])
@@ -185,3 +185,18 @@ def test_a_batch_with_every_one_of_65_thrusters_dead_is_zero_on_the_grouped_path
     thrust, optimum = exact.solve_many(np.array([[0.3, -0.2], [0.0, 0.0], [5.0, 1.0]]))
     np.testing.assert_array_equal(thrust, np.zeros((3, 65)))
     np.testing.assert_array_equal(optimum, np.zeros(3))
+
+
+def test_a_layout_of_64_thrusters_beyond_the_62_bit_plane_codes_has_the_brute_force_planes_and_lp_gauge():
+    """k = 2: each column spans its own line, except the repeated ones (columns 60-63 repeat 0-3, scaled)."""
+    b = np.random.default_rng(21).normal(size=(2, 64))
+    b[:, 60:] = b[:, :4] * np.array([2.0, -1.0, 0.5, 3.0])
+    exact = ExactMap.build(b)
+    assert exact.facet_count == 2 * distinct_hyperplanes(b) == 2 * 60
+    zone = attainable(b)
+    assert sorted(zone.facets.in_plane.sum(axis=1)) == [1] * 112 + [2] * 8  # 4 lines hold a repeated pair
+    demands = np.random.default_rng(22).normal(size=(6, 2)) * 10.0
+    ones = np.ones(64)
+    expected = [utilisation_lp(b, tau, -ones, ones) for tau in demands]
+    np.testing.assert_allclose(zone.gauge(demands), expected, rtol=1e-9)
+    np.testing.assert_allclose(exact.solve_many(demands)[1], expected, rtol=1e-9)
