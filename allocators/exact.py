@@ -851,7 +851,8 @@ class ExactMap:
             facet = scores.argmax(axis=1)
             t = np.maximum(np.take_along_axis(scores, facet[:, None], axis=1)[:, 0], 0.0)
             values = self._rows(block, facet)
-            optimum_rows = scale * t
+            with np.errstate(over="ignore"):  # t* beyond the largest float is inf, as on the single path
+                optimum_rows = scale * t
             factor = np.where(optimum_rows <= 1.0, scale, 1.0 / np.where(t > 0.0, t, 1.0))
             values *= factor[:, None]
             np.clip(values, self.lower, self.upper, out=values)

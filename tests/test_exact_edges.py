@@ -9,6 +9,7 @@ under a second) so that the mutation run can afford it once per mutant.
 from __future__ import annotations
 
 import itertools
+import warnings
 
 import numpy as np
 import pytest
@@ -52,6 +53,11 @@ def test_an_uncontrollable_demand_on_a_layout_short_of_a_dof_gives_exact_zeros()
     rows, optima = exact.solve_many(np.array([0.3 * normal, -2.0 * normal]))
     np.testing.assert_array_equal(rows, np.zeros((2, 4)))
     np.testing.assert_array_equal(optima, [0.0, 0.0])
+    reachable = a @ np.array([0.4, -0.3, 0.0, 0.0])  # beside a controllable row, each row is judged alone
+    rows, optima = exact.solve_many(np.array([0.3 * normal, reachable]))
+    np.testing.assert_array_equal(rows[0], np.zeros(4))
+    assert optima[0] == 0.0
+    np.testing.assert_allclose(rows[1], exact.solve(reachable)[0], rtol=0, atol=1e-15)
 
 
 def test_a_demand_whose_largest_entry_is_one_is_allocated_like_any_other():
@@ -200,3 +206,20 @@ def test_a_layout_of_64_thrusters_beyond_the_62_bit_plane_codes_has_the_brute_fo
     expected = [utilisation_lp(b, tau, -ones, ones) for tau in demands]
     np.testing.assert_allclose(zone.gauge(demands), expected, rtol=1e-9)
     np.testing.assert_allclose(exact.solve_many(demands)[1], expected, rtol=1e-9)
+
+
+def test_demands_of_nearly_the_largest_float_keep_their_direction_on_the_batch_path():
+    """tau = 1.7e308 (1, 1, 0) on Odin: t* = 1.7e308 t*(1, 1, 0) overflows to inf (silently, as on the
+    single path), the thrust must not: it is the direction-preserving T* / t* of (1, 1, 0), as solve gives."""
+    exact = ExactMap.build(ODIN_EFFECTIVENESS)
+    direction = np.array([1.0, 1.0, 0.0])
+    t_unit = utilisation_lp(ODIN_EFFECTIVENESS, direction, -np.ones(4), np.ones(4))
+    assert t_unit > 1.06  # so 1.7e308 t_unit is beyond the largest float
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rows, optima = exact.solve_many(np.array([1.7e308 * direction, direction]))
+    assert optima[0] == np.inf and optima[1] == pytest.approx(t_unit, rel=1e-12)
+    expected = exact.solve(direction)[0]
+    np.testing.assert_allclose(ODIN_EFFECTIVENESS @ expected, direction / t_unit, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rows, [expected, expected], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(exact.solve(1.7e308 * direction)[0], expected, rtol=0, atol=1e-12)
