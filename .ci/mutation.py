@@ -203,9 +203,15 @@ EQUIVALENT: dict[str, str] = {
         "numbers without dtype=float: the first division or product by float bounds or maps makes them float",
     ),
     **dict.fromkeys(
-        [f"allocators.exact.xǁExactMapǁsolve__mutmut_{n}" for n in (9, 11)],
+        [f"allocators.exact.xǁExactMapǁsolve__mutmut_{n}" for n in (9, 11)]
+        + [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (45, 48)],
         "max of a demand without initial=0: a demand has k >= 1 entries, so the same peak",
     ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (51, 60)],
+        "rows with a largest entry below 1 go unscaled: the same thrust to rounding (see solve__mutmut_13)",
+    ),
+    "allocators.exact.xǁExactMapǁsolve_many__mutmut_61": "a zero row divided by 2 instead of 1 is still zero",
     **dict.fromkeys(
         [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (18, 19, 20, 23, 24, 28, 29, 30, 31)],
         "another positive block size: rows are solved independently, so any blocking gives the same rows",
