@@ -212,6 +212,15 @@ EQUIVALENT: dict[str, str] = {
         "rows with a largest entry below 1 go unscaled: the same thrust to rounding (see solve__mutmut_13)",
     ),
     "allocators.exact.xǁExactMapǁsolve_many__mutmut_61": "a zero row divided by 2 instead of 1 is still zero",
+    "allocators.exact.xǁExactMapǁsolve_many__mutmut_115": "t* < 1 vs <= 1: see solve__mutmut_51",
+    "allocators.exact.xǁExactMapǁsolve_many__mutmut_71": "< vs <= RANGE_TOL: see _uncontrollable__mutmut_7",
+    "allocators.exact.xǁExactMapǁsolve_many__mutmut_127": (
+        "1 / 2 instead of 1 / 1 where t = 0: such rows have t* = 0 <= 1, so that factor is never picked"
+    ),
+    "allocators.exact.xǁExactMapǁsolve_many__mutmut_97": (
+        "take_along_axis without axis=1: numpy >= 2.3 defaults to axis=-1, the same axis of the 2-D scores "
+        "(on numpy 2.0-2.2 axis is required and every batch test fails)"
+    ),
     **dict.fromkeys(
         [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (18, 19, 20, 23, 24, 28, 29, 30, 31)],
         "another positive block size: rows are solved independently, so any blocking gives the same rows",

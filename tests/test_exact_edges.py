@@ -37,7 +37,9 @@ def test_a_zero_demand_gives_zero_thrust_and_zero_optimum_on_every_path():
     np.testing.assert_array_equal(thrust, np.zeros(4))
     assert optimum == 0.0
     np.testing.assert_array_equal(exact.thrust(np.zeros(3)), np.zeros(4))
-    rows, optima = exact.solve_many(np.zeros((2, 3)))
+    with warnings.catch_warnings():  # and silently: no division by a zero t
+        warnings.simplefilter("error")
+        rows, optima = exact.solve_many(np.zeros((2, 3)))
     np.testing.assert_array_equal(rows, np.zeros((2, 4)))
     np.testing.assert_array_equal(optima, [0.0, 0.0])
 
@@ -105,6 +107,9 @@ def test_the_controllable_part_is_judged_against_range_tol_of_the_demands_own_si
     np.testing.assert_allclose(a @ thrust, 1.2e-9 * inside, rtol=0, atol=1e-15)  # to rounding
     assert optimum > 0.0
     np.testing.assert_allclose(exact.solve_many(above[None])[0][0], thrust, rtol=1e-9, atol=0)
+    # each row against its own size, not the batch's: beside 9 rows of size ~1, `above` is still delivered
+    batch = np.vstack([above, np.tile(a @ np.array([0.4, -0.3, 0.0, 0.0]), (9, 1))])
+    np.testing.assert_allclose(exact.solve_many(batch)[0][0], thrust, rtol=1e-9, atol=0)
 
 
 def test_a_batch_gauge_is_a_float_array_even_with_every_thruster_dead():
