@@ -212,6 +212,45 @@ EQUIVALENT: dict[str, str] = {
         "rows with a largest entry below 1 go unscaled: the same thrust to rounding (see solve__mutmut_13)",
     ),
     "allocators.exact.xǁExactMapǁsolve_many__mutmut_61": "a zero row divided by 2 instead of 1 is still zero",
+    **dict.fromkeys(
+        [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (3, 5, 8, 10, 13, 18, 32, 45)]
+        + [f"allocators.exact.x_utilisation__mutmut_{n}" for n in (3, 5)]
+        + [f"allocators.exact.xǁExactMapǁoptimum__mutmut_{n}" for n in (3, 5)],
+        "numbers without dtype=float (astype(None) is float64): linprog and the float bounds make them float",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (102, 173)],
+        "method='HIGHS': scipy reads the method name case-insensitively",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (87, 157)],
+        "method left out: scipy's linprog defaults to 'highs'",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (24, 38)],
+        "a missing box side as NaN bounds: scipy's linprog reads NaN bounds as unbounded, like None",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (56, 59, 60)],
+        "an infinite box side passed as -inf / inf instead of None: linprog reads both as unbounded",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (65, 68, 69)],
+        "zip's strict only matters for unequal lengths; both box sides have n entries by construction",
+    ),
+    "allocators.exact.x_linf_lp__mutmut_90": "min 2 t instead of min t: the same minimiser",
+    "allocators.exact.x_linf_lp__mutmut_169": (
+        "residual slacks p, q >= 1 instead of >= 0: p - q = A T - tau is unchanged and the objective "
+        "sum(p + q) only shifts by 2k, so the same least-residual thrust"
+    ),
+    "allocators.exact.x_utilisation__mutmut_8": "max over m >= 1 thrusters needs no initial: the same value",
+    "allocators.exact.xǁExactMapǁoptimum__mutmut_34": (
+        "one demand's t* as np.float64 instead of float: np.float64 is a float subclass, equal values"
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x__product__mutmut_{n}" for n in (11, 17, 19, 26)],
+        "another positive row block (or step 1 over overlapping blocks): every row gets the same product",
+    ),
     "allocators.exact.xǁExactMapǁsolve_many__mutmut_115": "t* < 1 vs <= 1: see solve__mutmut_51",
     "allocators.exact.xǁExactMapǁsolve_many__mutmut_71": "< vs <= RANGE_TOL: see _uncontrollable__mutmut_7",
     "allocators.exact.xǁExactMapǁsolve_many__mutmut_127": (

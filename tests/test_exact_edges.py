@@ -228,3 +228,84 @@ def test_demands_of_nearly_the_largest_float_keep_their_direction_on_the_batch_p
     np.testing.assert_allclose(ODIN_EFFECTIVENESS @ expected, direction / t_unit, rtol=0, atol=1e-12)
     np.testing.assert_allclose(rows, [expected, expected], rtol=0, atol=1e-12)
     np.testing.assert_allclose(exact.solve(1.7e308 * direction)[0], expected, rtol=0, atol=1e-12)
+
+
+def _failing_highs(statuses):
+    """A stand-in for scipy.optimize.linprog answering the given statuses in turn (2: infeasible)."""
+    from scipy.optimize import OptimizeResult
+
+    answers = iter(statuses)
+
+    def linprog(*args, **kwargs):
+        status = next(answers)
+        return OptimizeResult(status=status, message=f"HiGHS status {status}", x=None, fun=None)
+
+    return linprog
+
+
+@pytest.mark.parametrize(("statuses", "message"), [((4,), "HiGHS status 4"), ((2, 1), "HiGHS status 1")])
+def test_a_failed_highs_answer_gives_zero_thrust_nan_utilisation_and_the_message(
+    monkeypatch, statuses, message
+):
+    """The utilisation LP failing (4: numerical difficulties), or the least-residual LP after an infeasible
+    one (2, then 1: iteration limit): no thrust is found, and the result says so."""
+    import scipy.optimize
+
+    monkeypatch.setattr(scipy.optimize, "linprog", _failing_highs(statuses))
+    tau = np.array([0.1, -0.2, 0.3])
+    result = module.linf_lp(ODIN_EFFECTIVENESS, tau, -1.0, 1.0)
+    assert result.ok is False
+    assert result.status == f"failed: {message}"
+    np.testing.assert_array_equal(result.thrust, np.zeros(4))
+    assert np.isnan(result.t)
+    np.testing.assert_array_equal(result.residual, -tau)
+
+
+def test_a_least_residual_answer_reports_the_utilisation_of_its_thrust():
+    """A box around (0.5, 0.5, 0.5, 0.5) cannot give tau = (1, 0, 0): HiGHS's least-residual thrust has
+    its own u(T) = max_i |T_i| (bounds [-1, 1]) as t."""
+    tau = np.array([1.0, 0.0, 0.0])
+    result = module.linf_lp(ODIN_EFFECTIVENESS, tau, -1.0, 1.0, np.full(4, 0.4), np.full(4, 0.6))
+    assert result.status == "least-residual" and result.ok
+    assert result.t == pytest.approx(np.abs(result.thrust).max(), rel=1e-12)
+    np.testing.assert_allclose(result.residual, ODIN_EFFECTIVENESS @ result.thrust - tau, atol=1e-15)
+
+
+def test_a_crossed_box_is_refused_naming_only_the_crossed_thrusters_and_an_equal_one_is_fixed():
+    """box_lower = box_upper pins a thruster (allowed); box_lower > box_upper is refused, naming it."""
+    low, high = np.array([-1.0, 0.2, 0.5, -1.0]), np.array([1.0, 0.2, 0.4, 1.0])
+    with pytest.raises(module.BoundsError, match=r"^box_lower > box_upper at thrusters \[2\]$"):
+        module.linf_lp(ODIN_EFFECTIVENESS, np.array([0.1, 0.0, 0.0]), -1.0, 1.0, low, high)
+    high[2] = 0.6
+    tau = ODIN_EFFECTIVENESS @ np.array([0.1, 0.2, 0.55, -0.3])
+    result = module.linf_lp(ODIN_EFFECTIVENESS, tau, -1.0, 1.0, low, high)
+    assert result.status == "optimal"
+    assert result.thrust[1] == pytest.approx(0.2, abs=1e-12)
+    np.testing.assert_allclose(result.residual, 0.0, atol=1e-12)
+
+
+def test_the_lp_keeps_its_accuracy_for_a_demand_of_size_1e_8():
+    """HiGHS runs with 1e-10 feasibility tolerances: at its 1e-7 defaults a demand of 1e-8 is met by half
+    the thrust. t* of Table 1's demand is 62/75 (tests/test_exact.py), homogeneous in the demand."""
+    tau = 1e-8 * np.array([0.41, 0.35, 0.27])
+    weights = np.array([0.5, 1.0, 1.0, 1.0])
+    result = module.linf_lp(ODIN_EFFECTIVENESS * weights, tau, -1.0, 1.0)
+    assert result.t == pytest.approx(1e-8 * 62 / 75, rel=1e-9)
+    np.testing.assert_allclose(result.residual, 0.0, atol=1e-18)
+
+
+def test_the_optimum_is_a_float_for_one_demand_and_an_array_for_rows_on_both_paths(monkeypatch):
+    """Explicit map and LP fallback (MAX_FACETS patched): t* per row equals t* row by row (the LP oracle)."""
+    rows = np.array([[0.41, 0.35, 0.27], [-0.2, 0.1, 0.05], [0.0, 0.0, 0.3]])
+    ones = np.ones(4)
+    expected = [utilisation_lp(ODIN_EFFECTIVENESS, tau, -ones, ones) for tau in rows]
+    for explicit in (True, False):
+        if not explicit:
+            monkeypatch.setattr(module, "MAX_FACETS", 10)
+        exact = module.ExactMap.build(ODIN_EFFECTIVENESS)
+        assert exact.explicit is explicit
+        single = exact.optimum(rows[0])
+        assert isinstance(single, float) and single == pytest.approx(expected[0], rel=1e-9)
+        batch = exact.optimum(rows)
+        assert isinstance(batch, np.ndarray) and batch.shape == (3,)
+        np.testing.assert_allclose(batch, expected, rtol=1e-9)
