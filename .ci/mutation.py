@@ -243,9 +243,16 @@ EQUIVALENT: dict[str, str] = {
         "residual slacks p, q >= 1 instead of >= 0: p - q = A T - tau is unchanged and the objective "
         "sum(p + q) only shifts by 2k, so the same least-residual thrust"
     ),
-    "allocators.exact.x_utilisation__mutmut_8": "max over m >= 1 thrusters needs no initial: the same value",
-    "allocators.exact.xǁExactMapǁoptimum__mutmut_34": (
-        "one demand's t* as np.float64 instead of float: np.float64 is a float subclass, equal values"
+    **dict.fromkeys(
+        [f"allocators.exact.x_utilisation__mutmut_{n}" for n in (8, 10)],
+        "max over m >= 1 thrusters needs no initial: the same value",
+    ),
+    **dict.fromkeys(
+        ["allocators.exact.xǁExactMapǁoptimum__mutmut_34", "allocators.exact.x_utilisation__mutmut_20"],
+        "one value as np.float64 instead of float: np.float64 is a float subclass, equal values",
+    ),
+    "allocators.exact.xǁ_Nodeǁcompose__mutmut_5": (
+        "= instead of +=: a degenerate facet's map leaves its in-plane rows zero for the nested level"
     ),
     **dict.fromkeys(
         [f"allocators.exact.x__product__mutmut_{n}" for n in (11, 17, 19, 26)],

@@ -309,3 +309,18 @@ def test_the_optimum_is_a_float_for_one_demand_and_an_array_for_rows_on_both_pat
         batch = exact.optimum(rows)
         assert isinstance(batch, np.ndarray) and batch.shape == (3,)
         np.testing.assert_allclose(batch, expected, rtol=1e-9)
+
+
+@pytest.mark.parametrize(("limit", "explicit"), [(8, True), (7, False)])
+def test_the_leaves_of_nested_maps_count_against_max_facets(monkeypatch, limit, explicit):
+    """k = 2 with a_3 = a_0: 3 lines (a_0 and a_3 share one), 6 facets; the 2 on a_0's line are degenerate,
+    each with a 1-D sub-level of 2 facets, so 4 + 2 x 2 = 8 leaves (hand count). MAX_FACETS = 8 builds the
+    map, 7 falls back to the LP; both give the LP oracle's t* and meet the demand."""
+    b = np.array([[1.0, 0.0, 0.6, 1.0], [0.0, 1.0, 0.8, 0.0]])
+    monkeypatch.setattr(module, "MAX_FACETS", limit)
+    exact = module.ExactMap.build(b)
+    assert exact.explicit is explicit
+    tau = np.array([0.9, 0.2])
+    thrust, optimum = exact.solve(tau)
+    assert optimum == pytest.approx(utilisation_lp(b, tau, -np.ones(4), np.ones(4)), rel=1e-9)
+    np.testing.assert_allclose(b @ thrust, tau, atol=1e-12)
