@@ -251,6 +251,13 @@ EQUIVALENT: dict[str, str] = {
         ["allocators.exact.xǁExactMapǁoptimum__mutmut_34", "allocators.exact.x_utilisation__mutmut_20"],
         "one value as np.float64 instead of float: np.float64 is a float subclass, equal values",
     ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁExactMapǁbuild__mutmut_{n}" for n in (34, 35)],
+        "maps and tree are set together by one call (or both stay None), so and / or between them agree",
+    ),
+    "allocators.exact.xǁExactMapǁbuild__mutmut_41": (
+        "two zero score rows instead of one on the rank-0 / LP path: argmax of equal zeros picks row 0 alike"
+    ),
     "allocators.exact.xǁ_Nodeǁcompose__mutmut_5": (
         "= instead of +=: a degenerate facet's map leaves its in-plane rows zero for the nested level"
     ),

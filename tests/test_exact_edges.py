@@ -167,7 +167,7 @@ def test_a_failed_lp_fallback_raises_naming_the_lps_status(monkeypatch):
     monkeypatch.setattr(module, "MAX_FACETS", 10)
     monkeypatch.setattr(module, "linf_lp", failing)
     exact = module.ExactMap.build(ODIN_EFFECTIVENESS)
-    assert not exact.explicit
+    assert not exact.explicit and exact.facet_count == 0
     with pytest.raises(RuntimeError, match=r"^the LP fallback failed: failed: HiGHS gave up$"):
         exact.solve(np.array([0.1, 0.2, 0.3]))
 
@@ -193,6 +193,7 @@ def test_each_facet_marks_the_thrusters_in_its_plane_and_never_a_dead_one():
 def test_a_batch_with_every_one_of_65_thrusters_dead_is_zero_on_the_grouped_path():
     """More than FLAT_LIMIT = 64 thruster entries: the batch goes through the grouped path, with one map."""
     exact = ExactMap.build(np.random.default_rng(1).normal(size=(2, 65)), np.zeros(65))
+    assert exact.facet_count == 0  # no live thruster, no facet
     thrust, optimum = exact.solve_many(np.array([[0.3, -0.2], [0.0, 0.0], [5.0, 1.0]]))
     np.testing.assert_array_equal(thrust, np.zeros((3, 65)))
     np.testing.assert_array_equal(optimum, np.zeros(3))
