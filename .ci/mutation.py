@@ -265,9 +265,9 @@ EQUIVALENT: dict[str, str] = {
         [f"allocators.exact.x__product__mutmut_{n}" for n in (11, 17, 19, 26)],
         "another positive row block (or step 1 over overlapping blocks): every row gets the same product",
     ),
-    "allocators.exact.xǁExactMapǁsolve_many__mutmut_115": "t* < 1 vs <= 1: see solve__mutmut_51",
+    "allocators.exact.xǁExactMapǁsolve_many__mutmut_118": "t* < 1 vs <= 1: see solve__mutmut_51",
     "allocators.exact.xǁExactMapǁsolve_many__mutmut_71": "< vs <= RANGE_TOL: see _uncontrollable__mutmut_7",
-    "allocators.exact.xǁExactMapǁsolve_many__mutmut_127": (
+    "allocators.exact.xǁExactMapǁsolve_many__mutmut_130": (
         "1 / 2 instead of 1 / 1 where t = 0: such rows have t* = 0 <= 1, so that factor is never picked"
     ),
     "allocators.exact.xǁExactMapǁsolve_many__mutmut_97": (
