@@ -255,6 +255,11 @@ EQUIVALENT: dict[str, str] = {
         [f"allocators.exact.xǁExactMapǁbuild__mutmut_{n}" for n in (34, 35)],
         "maps and tree are set together by one call (or both stay None), so and / or between them agree",
     ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁExactMapǁbuild__mutmut_{n}" for n in (52, 53, 54, 82)],
+        "the flat batch path built for other sizes (or not at all) while no facet is degenerate: the flat "
+        "and the grouped paths give the same M_f tau (to rounding)",
+    ),
     "allocators.exact.xǁExactMapǁbuild__mutmut_41": (
         "two zero score rows instead of one on the rank-0 / LP path: argmax of equal zeros picks row 0 alike"
     ),

@@ -325,3 +325,31 @@ def test_the_leaves_of_nested_maps_count_against_max_facets(monkeypatch, limit, 
     thrust, optimum = exact.solve(tau)
     assert optimum == pytest.approx(utilisation_lp(b, tau, -np.ones(4), np.ones(4)), rel=1e-9)
     np.testing.assert_allclose(b @ thrust, tau, atol=1e-12)
+
+
+def test_a_batch_on_a_small_layout_with_a_degenerate_facet_descends_its_nested_map():
+    """The 2-D layout above (a_3 = a_0, 6 maps x 4 thrusters, few enough for the flat path if none were
+    degenerate): demands along a_0's line need the nested map, which splits a_0's share with a_3."""
+    b = np.array([[1.0, 0.0, 0.6, 1.0], [0.0, 1.0, 0.8, 0.0]])
+    exact = ExactMap.build(b)
+    demands = np.array([[0.1, 1.6], [-0.2, -1.5], [0.9, 0.2], [0.3, -0.9]])
+    rows, optima = exact.solve_many(demands)
+    for tau, row, optimum in zip(demands, rows, optima, strict=True):
+        thrust = exact.solve(tau)[0]
+        np.testing.assert_allclose(row, thrust, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(b @ row, tau, atol=1e-12)
+        assert optimum == pytest.approx(utilisation_lp(b, tau, -np.ones(4), np.ones(4)), rel=1e-9)
+    # y-dominant demands lie on a_0's line's facet: a_1, a_2 at their bound, a_0 = a_3 split the rest of x
+    for row in rows[:2]:
+        assert abs(row[1]) == pytest.approx(abs(row[2]), abs=1e-12) and abs(row[0]) > 0.01
+        assert row[0] == pytest.approx(row[3], abs=1e-12)
+
+
+def test_a_built_map_keeps_its_weights_and_says_whether_a_dof_is_lost():
+    weights = np.array([0.5, 1.0, 1.0, 0.8])
+    exact = ExactMap.build(ODIN_EFFECTIVENESS, weights)
+    np.testing.assert_array_equal(exact.weights, weights)
+    assert exact.rank_deficient is False and exact.explicit is True
+    dead = ExactMap.build(ODIN_EFFECTIVENESS, np.zeros(4))  # rank 0: the zero map, still explicit
+    assert dead.rank_deficient is True and dead.explicit is True
+    assert dead.optimum(np.array([0.1, 0.2, 0.3])) == 0.0
