@@ -260,6 +260,11 @@ EQUIVALENT: dict[str, str] = {
         "the flat batch path built for other sizes (or not at all) while no facet is degenerate: the flat "
         "and the grouped paths give the same M_f tau (to rounding)",
     ),
+    "allocators.exact.x_spanned_planes__mutmut_19": "full_matrices=True is numpy's default",
+    **dict.fromkeys(
+        [f"allocators.exact.x_spanned_planes__mutmut_{n}" for n in (4, 6)],
+        "subsets of k - 1 >= 1 indices without dtype=intp: numpy makes them int64, which is intp here",
+    ),
     "allocators.exact.xǁExactMapǁbuild__mutmut_41": (
         "two zero score rows instead of one on the rank-0 / LP path: argmax of equal zeros picks row 0 alike"
     ),

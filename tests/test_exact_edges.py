@@ -18,7 +18,7 @@ from scipy.spatial import ConvexHull
 from allocators import exact as module
 from allocators.exact import MAX_CORNERS, ExactMap, LpResult, attainable
 from allocators.odin import ODIN_EFFECTIVENESS
-from tests.oracles import distinct_hyperplanes, utilisation_lp
+from tests.oracles import distinct_hyperplanes, least_l1_residual, utilisation_lp
 
 #: Odin with thrusters 2 and 3 dead: B W has rank 2 (its range is span(a_0, a_1)).
 TWO_DEAD = np.array([1.0, 1.0, 0.0, 0.0])
@@ -285,7 +285,7 @@ def test_a_crossed_box_is_refused_naming_only_the_crossed_thrusters_and_an_equal
     np.testing.assert_allclose(result.residual, 0.0, atol=1e-12)
 
 
-def test_the_lp_keeps_its_accuracy_for_a_demand_of_size_1e_8():
+def test_the_lps_keep_their_accuracy_for_demands_of_size_1e_8_and_1e_6():
     """HiGHS runs with 1e-10 feasibility tolerances: at its 1e-7 defaults a demand of 1e-8 is met by half
     the thrust. t* of Table 1's demand is 62/75 (tests/test_exact.py), homogeneous in the demand."""
     tau = 1e-8 * np.array([0.41, 0.35, 0.27])
@@ -293,6 +293,14 @@ def test_the_lp_keeps_its_accuracy_for_a_demand_of_size_1e_8():
     result = module.linf_lp(ODIN_EFFECTIVENESS * weights, tau, -1.0, 1.0)
     assert result.t == pytest.approx(1e-8 * 62 / 75, rel=1e-9)
     np.testing.assert_allclose(result.residual, 0.0, atol=1e-18)
+    # and the least-residual LP: a box [0.4, 0.6] 1e-6 cannot give 1e-6 (1, 0, 0); its least |A T - tau|_1
+    # by the oracle (at HiGHS's defaults it is 17 % larger)
+    tau, low, high = 1e-6 * np.array([1.0, 0.0, 0.0]), np.full(4, 0.4e-6), np.full(4, 0.6e-6)
+    result = module.linf_lp(ODIN_EFFECTIVENESS, tau, -1.0, 1.0, low, high)
+    assert result.status == "least-residual"
+    assert np.abs(result.residual).sum() == pytest.approx(
+        least_l1_residual(ODIN_EFFECTIVENESS, tau, low, high), rel=1e-6
+    )
 
 
 def test_the_optimum_is_a_float_for_one_demand_and_an_array_for_rows_on_both_paths(monkeypatch):
@@ -353,3 +361,15 @@ def test_a_built_map_keeps_its_weights_and_says_whether_a_dof_is_lost():
     dead = ExactMap.build(ODIN_EFFECTIVENESS, np.zeros(4))  # rank 0: the zero map, still explicit
     assert dead.rank_deficient is True and dead.explicit is True
     assert dead.optimum(np.array([0.1, 0.2, 0.3])) == 0.0
+
+
+def test_a_tiny_controllable_demand_on_a_layout_short_of_a_dof_is_delivered():
+    """1e-200 times a demand in range(B W): the thrust is 1e-200 times the unit demand's (homogeneity),
+    not the zero of an uncontrollable demand (its square would underflow to 0)."""
+    exact = ExactMap.build(ODIN_EFFECTIVENESS, TWO_DEAD)
+    direction = (ODIN_EFFECTIVENESS * TWO_DEAD) @ np.array([0.6, -0.3, 0.0, 0.0])
+    unit, unit_optimum = exact.solve(direction)
+    thrust, optimum = exact.solve(1e-200 * direction)
+    assert np.abs(unit).max() > 0.1
+    np.testing.assert_allclose(thrust, 1e-200 * unit, rtol=1e-12, atol=0)
+    assert optimum == pytest.approx(1e-200 * unit_optimum, rel=1e-12)
