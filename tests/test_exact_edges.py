@@ -45,9 +45,12 @@ def test_a_zero_demand_gives_zero_thrust_and_zero_optimum_on_every_path():
 
 
 def test_an_uncontrollable_demand_on_a_layout_short_of_a_dof_gives_exact_zeros():
-    """tau orthogonal to range(B W): nothing of it can be delivered, so T = 0 and t* = 0 exactly."""
-    a = ODIN_EFFECTIVENESS * TWO_DEAD
-    exact = ExactMap.build(ODIN_EFFECTIVENESS, TWO_DEAD)
+    """tau orthogonal to range(B W): nothing of it can be delivered, so T = 0 and t* = 0 exactly. On Odin
+    the normal is (1, 0, 1) / sqrt 2 and every product with it is exactly 0; a generic B leaves ~1e-16 of
+    rounding in the facet scores, which must not become thrust."""
+    b = np.random.default_rng(0).normal(size=(3, 4))
+    a = b * TWO_DEAD
+    exact = ExactMap.build(b, TWO_DEAD)
     normal = _off_range_direction(a)
     thrust, optimum = exact.solve(0.3 * normal)
     np.testing.assert_array_equal(thrust, np.zeros(4))
