@@ -261,6 +261,17 @@ EQUIVALENT: dict[str, str] = {
         "and the grouped paths give the same M_f tau (to rounding)",
     ),
     "allocators.exact.x_spanned_planes__mutmut_19": "full_matrices=True is numpy's default",
+    "allocators.exact.x_spanned_planes__mutmut_44": (
+        "|h.a_i| < vs <= PLANE_TOL |a_i|: differ only when both sides are equal to the last bit"
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_spanned_planes__mutmut_{n}" for n in (46, 47)],
+        "n = 62 by np.unique or n = 63 by bit codes (bits 0-62 fit an int64): the same distinct masks",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_spanned_planes__mutmut_{n}" for n in (52, 54)],
+        "codes 2 << i (n <= 62: still distinct, below 2^63) or arange's default int64: the same masks",
+    ),
     **dict.fromkeys(
         [f"allocators.exact.x_spanned_planes__mutmut_{n}" for n in (4, 6)],
         "subsets of k - 1 >= 1 indices without dtype=intp: numpy makes them int64, which is intp here",

@@ -376,3 +376,13 @@ def test_a_tiny_controllable_demand_on_a_layout_short_of_a_dof_is_delivered():
     assert np.abs(unit).max() > 0.1
     np.testing.assert_allclose(thrust, 1e-200 * unit, rtol=1e-12, atol=0)
     assert optimum == pytest.approx(1e-200 * unit_optimum, rel=1e-12)
+
+
+def test_all_planes_of_60_thrusters_are_kept_where_plane_codes_exceed_a_floats_53_bits():
+    """60 generic columns in 3-D: each of the C(60, 2) = 1770 pairs spans its own plane (hand count), and
+    pairs sharing a high-numbered column differ in low bits that a float code would round away."""
+    b = np.random.default_rng(31).normal(size=(3, 60))
+    normals, masks, bases = module.spanned_planes(b)
+    assert normals.shape == (1770, 3) and bases.shape == (1770, 3, 2)
+    assert np.all(masks.sum(axis=1) == 2)
+    assert len({tuple(np.flatnonzero(mask)) for mask in masks}) == 1770
