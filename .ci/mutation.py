@@ -269,7 +269,7 @@ EQUIVALENT: dict[str, str] = {
         "n = 62 by np.unique or n = 63 by bit codes (bits 0-62 fit an int64): the same distinct masks",
     ),
     **dict.fromkeys(
-        [f"allocators.exact.x_spanned_planes__mutmut_{n}" for n in (52, 54)],
+        [f"allocators.exact.x_spanned_planes__mutmut_{n}" for n in (52, 54, 56)],
         "codes 2 << i (n <= 62: still distinct, below 2^63) or arange's default int64: the same masks",
     ),
     **dict.fromkeys(
