@@ -260,7 +260,22 @@ EQUIVALENT: dict[str, str] = {
         "the flat batch path built for other sizes (or not at all) while no facet is degenerate: the flat "
         "and the grouped paths give the same M_f tau (to rounding)",
     ),
-    "allocators.exact.x_spanned_planes__mutmut_19": "full_matrices=True is numpy's default",
+    **dict.fromkeys(
+        ["allocators.exact.x_spanned_planes__mutmut_19", "allocators.exact.x_spanned_planes__mutmut_107"],
+        "full_matrices=True is numpy's default",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x__planes__mutmut_{n}" for n in (14, 15)],
+        "the bases of a 1-D layout's plane: read only for degenerate facets, and 1-D facets never are",
+    ),
+    "allocators.exact.x__planes__mutmut_27": "a limit of MAX_FACETS / 2 as a float: the same comparisons",
+    **dict.fromkeys(
+        [f"allocators.exact.xǁ_Levelǁbuild__mutmut_{n}" for n in (30, 34, 35)],
+        "zip's strict only matters for unequal lengths; normals, masks and bases have one row per plane",
+    ),
+    "allocators.exact.xǁ_Levelǁbuild__mutmut_77": (
+        "s >= 0 vs > 0: a column outside the plane has |h.a_i| > PLANE_TOL |a_i| > 0, never s = 0"
+    ),
     "allocators.exact.x_spanned_planes__mutmut_44": (
         "|h.a_i| < vs <= PLANE_TOL |a_i|: differ only when both sides are equal to the last bit"
     ),

@@ -186,6 +186,11 @@ def test_each_facet_marks_the_thrusters_in_its_plane_and_never_a_dead_one():
     assert pairs == sorted(2 * list(itertools.combinations(range(4), 2)))
     for normal, row in zip(facets.normals, facets.in_plane, strict=True):  # numpy: h . b_i = 0 in the plane
         np.testing.assert_allclose(normal @ ODIN_EFFECTIVENESS[:, row], 0.0, atol=1e-12)
+    # unit normals h, and offsets d(h) = sum_i max(h.b_i upper_i, h.b_i lower_i) (here |h.b_i| summed)
+    np.testing.assert_allclose(np.linalg.norm(facets.normals, axis=1), 1.0, rtol=1e-12)
+    np.testing.assert_allclose(
+        facets.offsets, np.abs(facets.normals @ ODIN_EFFECTIVENESS).sum(axis=1), rtol=1e-12
+    )
     weights = np.array([1.0, 0.5, 1.0, 0.0])
     zone = attainable(ODIN_EFFECTIVENESS, weights)
     np.testing.assert_array_equal(zone.weights, weights)
@@ -386,3 +391,24 @@ def test_all_planes_of_60_thrusters_are_kept_where_plane_codes_exceed_a_floats_5
     assert normals.shape == (1770, 3) and bases.shape == (1770, 3, 2)
     assert np.all(masks.sum(axis=1) == 2)
     assert len({tuple(np.flatnonzero(mask)) for mask in masks}) == 1770
+
+
+@pytest.mark.parametrize(
+    ("name", "limit", "explicit"),
+    [
+        ("MAX_SUBSETS", 6, True),
+        ("MAX_SUBSETS", 5, False),
+        ("MAX_FACETS", 12, True),
+        ("MAX_FACETS", 11, False),
+    ],
+)
+def test_the_map_is_built_up_to_exactly_its_subset_and_facet_limits(monkeypatch, name, limit, explicit):
+    """Odin: C(4, 2) = 6 column pairs span 6 planes, 12 facets, 12 leaves (hand count). At the limit the
+    map is built; one below, the LP answers (the same t*, by the oracle)."""
+    monkeypatch.setattr(module, name, limit)
+    exact = module.ExactMap.build(ODIN_EFFECTIVENESS)
+    assert exact.explicit is explicit
+    tau = np.array([0.41, 0.35, 0.27])
+    assert exact.optimum(tau) == pytest.approx(
+        utilisation_lp(ODIN_EFFECTIVENESS, tau, -np.ones(4), np.ones(4))
+    )
