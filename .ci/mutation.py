@@ -270,6 +270,18 @@ EQUIVALENT: dict[str, str] = {
     ),
     "allocators.exact.x__planes__mutmut_27": "a limit of MAX_FACETS / 2 as a float: the same comparisons",
     **dict.fromkeys(
+        [f"allocators.exact.xǁ_Reducedǁof__mutmut_{n}" for n in (12, 15, 24, 25)],
+        "with no live thruster the mask and the reduced matrix are never read (rank 0 returns before)",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁ_Reducedǁof__mutmut_{n}" for n in (28, 30, 31)],
+        "full_matrices True (numpy's default): the first r left singular vectors are the same",
+    ),
+    "allocators.exact.xǁ_Reducedǁof__mutmut_37": (
+        "full rank kept in SVD coordinates instead of the identity: an orthonormal change of basis of the "
+        "range, the same map to rounding (rank == m only when m = k, where both branches agree)"
+    ),
+    **dict.fromkeys(
         [f"allocators.exact.xǁ_Levelǁbuild__mutmut_{n}" for n in (30, 34, 35)],
         "zip's strict only matters for unequal lengths; normals, masks and bases have one row per plane",
     ),

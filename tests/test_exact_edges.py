@@ -412,3 +412,27 @@ def test_the_map_is_built_up_to_exactly_its_subset_and_facet_limits(monkeypatch,
     assert exact.optimum(tau) == pytest.approx(
         utilisation_lp(ODIN_EFFECTIVENESS, tau, -np.ones(4), np.ones(4))
     )
+
+
+@pytest.mark.parametrize(
+    ("effectiveness", "weights", "message"),
+    [
+        ([["a", "b"], ["c", "d"]], None, "effectiveness is not a numeric matrix: "),
+        (np.full((3, 4), np.inf), None, "effectiveness has non-finite entries"),
+        (ODIN_EFFECTIVENESS, ["x", 1, 1, 1], "weights are not numeric: "),
+        (ODIN_EFFECTIVENESS, [1.0, np.nan, 1.0, 1.0], "weights have non-finite entries"),
+    ],
+)
+def test_each_bad_layout_input_is_refused_with_its_own_whole_message(effectiveness, weights, message):
+    pattern = "^" + message.replace("(", r"\(") + ("" if message.endswith(": ") else "$")
+    with pytest.raises(module.LayoutError, match=pattern):
+        ExactMap.build(effectiveness, weights)
+    with pytest.raises(module.LayoutError, match=pattern):
+        attainable(effectiveness, weights)
+
+
+def test_integer_effectiveness_and_weights_are_stored_as_floats():
+    exact = ExactMap.build(np.array([[1, 0, 1], [0, 1, 1]]), [1, 1, 0])
+    assert exact.effectiveness.dtype == np.float64 and exact.weights.dtype == np.float64
+    zone = attainable(np.array([[1, 0, 1], [0, 1, 1]]), [1, 1, 0])
+    assert zone.effectiveness.dtype == np.float64 and zone.weights.dtype == np.float64
