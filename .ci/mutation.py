@@ -2,6 +2,8 @@
 
     python .ci/mutation.py allocators/pseudo_inverse.py [--jobs 2]
     python .ci/mutation.py plant/rigid_body.py --only 'plant.rigid_body.x__six__mutmut_*'
+    python .ci/mutation.py allocators/exact.py --scratch /tmp/mutation-exact   # keep mutmut's state
+    python .ci/mutation.py allocators/exact.py --only 'allocators.exact.x_*' --tests tests/test_exact.py
     python .ci/mutation.py --list
 
 Not part of CI (it is CPU-heavy: one test run per mutant). For each module it copies the checkout's
@@ -9,7 +11,9 @@ tracked files into a scratch directory (so runs of different modules never share
 folder, and the checkout stays clean), writes mutmut's ``[mutmut]`` section there with the module as the
 only source to mutate and :data:`MODULES`' tests as the test selection, runs ``mutmut run`` and prints
 ``mutmut results`` (the surviving mutants). mutmut also runs, per mutant, only the tests that executed
-the mutated function in its first, statistics-gathering run.
+the mutated function in its first, statistics-gathering run; a root ``conftest.py`` (:data:`ORDER`) runs
+them fastest first, by the durations of that run, so that ``-x`` stops a killed mutant early. A mutant
+is timed out after ``2 TIMEOUT_MULTIPLIER (t + 1)`` CPU seconds, t its tests' clean duration.
 
 Equivalent mutants (no test can kill them: the program's behaviour does not change) are listed in
 :data:`EQUIVALENT` with the reason, so that the kill rate is counted over the others.
@@ -18,6 +22,7 @@ Equivalent mutants (no test can kill them: the program's behaviour does not chan
 from __future__ import annotations
 
 import argparse
+import contextlib
 import shutil
 import subprocess
 import sys
@@ -44,7 +49,6 @@ MODULES: dict[str, tuple[str, ...]] = {
     "allocators/exact.py": (  # the 2000-case LP agreement runs in its 48-case form here
         "tests/test_exact.py",
         "--deselect=tests/test_exact.py::test_map_agrees_with_independent_lp_on_random_faults_bounds_and_demands",
-        "--deselect=tests/test_exact.py::test_degenerate_faces_give_the_lexicographic_minimax_thrust",
     ),
     "plant/rigid_body.py": (
         "tests/test_rigid_body.py",
@@ -58,6 +62,66 @@ MODULES: dict[str, tuple[str, ...]] = {
         "test_in_the_closed_loop_each_rows_delivered_thrust_already_answers_that_rows_command",
     ),
 }
+#: The scratch checkout's root conftest. (1) mutmut hands each mutant's tests over in set order; this
+#: sorts them by their durations in mutmut's statistics run (the cheapest first), so ``-x`` stops a killed
+#: mutant early. (2) The oracles of ``tests/oracles.py`` are pure functions of their arguments that share
+#: no code with the package (scipy's HiGHS on the test's own inputs), so their answers are memoised on
+#: disk across mutants, keyed by the pickled arguments: a surviving mutant then costs only the code under
+#: test, not 50 bisection LPs per case again. An argument computed by a mutant is a new key, computed fresh.
+ORDER = '''"""Written by .ci/mutation.py (see ORDER there): tests fastest first, tests.oracles memoised."""
+import functools
+import hashlib
+import json
+import os
+import pickle
+from pathlib import Path
+
+from tests import oracles
+
+MEMO = Path("oracle-memo").resolve()
+MEMO.mkdir(exist_ok=True)
+
+
+def _memoised(function):
+    @functools.wraps(function)
+    def memoised(*args, **kwargs):
+        key = pickle.dumps((function.__name__, args, sorted(kwargs.items())), protocol=4)
+        path = MEMO / hashlib.sha256(key).hexdigest()
+        if path.is_file():
+            return pickle.loads(path.read_bytes())
+        value = function(*args, **kwargs)
+        temporary = path.with_suffix(f".{os.getpid()}")
+        temporary.write_bytes(pickle.dumps(value))
+        temporary.replace(path)
+        return value
+
+    return memoised
+
+
+for _name in ORACLES:
+    setattr(oracles, _name, _memoised(getattr(oracles, _name)))
+
+
+def pytest_collection_modifyitems(items):
+    stats = Path("mutmut-stats.json")
+    if stats.is_file():
+        durations = json.loads(stats.read_text()).get("duration_by_test", {})
+        items.sort(key=lambda item: durations.get(item.nodeid, 0.0))
+'''
+#: The memoised oracles (each a pure function of its arguments; see ORDER).
+ORACLES: tuple[str, ...] = (
+    "linprog_linf",
+    "utilisation_lp",
+    "durham_lambda",
+    "lexicographic_minimax",
+    "box_utilisation_bisection",
+    "least_l1_residual",
+    "distinct_hyperplanes",
+)
+#: mutmut's CPU-time limit per mutant is 2 x this x (the tests' clean duration + 1 s); mutmut's default 15
+#: let each looping mutant burn minutes. The clean duration is wall time on a loaded machine, so 3 still
+#: leaves a mutant that runs its tests at the clean speed twice the time it needs.
+TIMEOUT_MULTIPLIER = 3.0
 #: Mutants that change nothing observable, by mutmut name, with the reason (judged by reading each diff).
 _PROMOTED = "integer bounds are promoted to float by the first arithmetic, low + (high - low) U: same results"
 EQUIVALENT: dict[str, str] = {
@@ -133,8 +197,162 @@ EQUIVALENT: dict[str, str] = {
     ),
     **dict.fromkeys(
         [f"allocators.exact.x_direction_preserving__mutmut_{n}" for n in (3, 5)]
-        + [f"allocators.exact.x__as_rows__mutmut_{n}" for n in (3, 5)],
+        + [f"allocators.exact.x__as_rows__mutmut_{n}" for n in (3, 5)]
+        + [f"allocators.exact.xǁExactMapǁsolve__mutmut_{n}" for n in (3, 5)]
+        + [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (3, 5)],
         "numbers without dtype=float: the first division or product by float bounds or maps makes them float",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁExactMapǁsolve__mutmut_{n}" for n in (9, 11)]
+        + [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (45, 48)],
+        "max of a demand without initial=0: a demand has k >= 1 entries, so the same peak",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (51, 60)],
+        "rows with a largest entry below 1 go unscaled: the same thrust to rounding (see solve__mutmut_13)",
+    ),
+    "allocators.exact.xǁExactMapǁsolve_many__mutmut_61": "a zero row divided by 2 instead of 1 is still zero",
+    **dict.fromkeys(
+        [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (3, 5, 8, 10, 13, 18, 32, 45)]
+        + [f"allocators.exact.x_utilisation__mutmut_{n}" for n in (3, 5)]
+        + [f"allocators.exact.xǁExactMapǁoptimum__mutmut_{n}" for n in (3, 5)],
+        "numbers without dtype=float (astype(None) is float64): linprog and the float bounds make them float",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (102, 173)],
+        "method='HIGHS': scipy reads the method name case-insensitively",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (87, 157)],
+        "method left out: scipy's linprog defaults to 'highs'",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (24, 38)],
+        "a missing box side as NaN bounds: scipy's linprog reads NaN bounds as unbounded, like None",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (56, 59, 60)],
+        "an infinite box side passed as -inf / inf instead of None: linprog reads both as unbounded",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (65, 68, 69)],
+        "zip's strict only matters for unequal lengths; both box sides have n entries by construction",
+    ),
+    "allocators.exact.x_linf_lp__mutmut_90": "min 2 t instead of min t: the same minimiser",
+    "allocators.exact.x_linf_lp__mutmut_169": (
+        "residual slacks p, q >= 1 instead of >= 0: p - q = A T - tau is unchanged and the objective "
+        "sum(p + q) only shifts by 2k, so the same least-residual thrust"
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_utilisation__mutmut_{n}" for n in (8, 10)],
+        "max over m >= 1 thrusters needs no initial: the same value",
+    ),
+    **dict.fromkeys(
+        ["allocators.exact.xǁExactMapǁoptimum__mutmut_34", "allocators.exact.x_utilisation__mutmut_20"],
+        "one value as np.float64 instead of float: np.float64 is a float subclass, equal values",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁExactMapǁbuild__mutmut_{n}" for n in (34, 35)],
+        "maps and tree are set together by one call (or both stay None), so and / or between them agree",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁExactMapǁbuild__mutmut_{n}" for n in (52, 53, 54, 82)],
+        "the flat batch path built for other sizes (or not at all) while no facet is degenerate: the flat "
+        "and the grouped paths give the same M_f tau (to rounding)",
+    ),
+    **dict.fromkeys(
+        ["allocators.exact.x_spanned_planes__mutmut_19", "allocators.exact.x_spanned_planes__mutmut_107"],
+        "full_matrices=True is numpy's default",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x__planes__mutmut_{n}" for n in (14, 15)],
+        "the bases of a 1-D layout's plane: read only for degenerate facets, and 1-D facets never are",
+    ),
+    "allocators.exact.x__planes__mutmut_27": "a limit of MAX_FACETS / 2 as a float: the same comparisons",
+    **dict.fromkeys(
+        [f"allocators.exact.xǁ_Reducedǁof__mutmut_{n}" for n in (12, 15, 24, 25)],
+        "with no live thruster the mask and the reduced matrix are never read (rank 0 returns before)",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁ_Reducedǁof__mutmut_{n}" for n in (28, 30, 31)],
+        "full_matrices True (numpy's default): the first r left singular vectors are the same",
+    ),
+    "allocators.exact.xǁ_Reducedǁof__mutmut_37": (
+        "full rank kept in SVD coordinates instead of the identity: an orthonormal change of basis of the "
+        "range, the same map to rounding (rank == m only when m = k, where both branches agree)"
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁ_Levelǁbuild__mutmut_{n}" for n in (30, 34, 35)],
+        "zip's strict only matters for unequal lengths; normals, masks and bases have one row per plane",
+    ),
+    "allocators.exact.xǁ_Levelǁbuild__mutmut_77": (
+        "s >= 0 vs > 0: a column outside the plane has |h.a_i| > PLANE_TOL |a_i| > 0, never s = 0"
+    ),
+    "allocators.exact.x_spanned_planes__mutmut_44": (
+        "|h.a_i| < vs <= PLANE_TOL |a_i|: differ only when both sides are equal to the last bit"
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_spanned_planes__mutmut_{n}" for n in (46, 47)],
+        "n = 62 by np.unique or n = 63 by bit codes (bits 0-62 fit an int64): the same distinct masks",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_spanned_planes__mutmut_{n}" for n in (52, 54, 56)],
+        "codes 2 << i (n <= 62: still distinct, below 2^63) or arange's default int64: the same masks",
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x_spanned_planes__mutmut_{n}" for n in (4, 6)],
+        "subsets of k - 1 >= 1 indices without dtype=intp: numpy makes them int64, which is intp here",
+    ),
+    "allocators.exact.xǁExactMapǁbuild__mutmut_41": (
+        "two zero score rows instead of one on the rank-0 / LP path: argmax of equal zeros picks row 0 alike"
+    ),
+    "allocators.exact.xǁ_Nodeǁcompose__mutmut_5": (
+        "= instead of +=: a degenerate facet's map leaves its in-plane rows zero for the nested level"
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.x__product__mutmut_{n}" for n in (11, 17, 19, 26)],
+        "another positive row block (or step 1 over overlapping blocks): every row gets the same product",
+    ),
+    "allocators.exact.xǁExactMapǁsolve_many__mutmut_118": "t* < 1 vs <= 1: see solve__mutmut_51",
+    "allocators.exact.xǁExactMapǁsolve_many__mutmut_71": "< vs <= RANGE_TOL: see _uncontrollable__mutmut_7",
+    "allocators.exact.xǁExactMapǁsolve_many__mutmut_130": (
+        "1 / 2 instead of 1 / 1 where t = 0: such rows have t* = 0 <= 1, so that factor is never picked"
+    ),
+    "allocators.exact.xǁExactMapǁsolve_many__mutmut_97": (
+        "take_along_axis without axis=1: numpy >= 2.3 defaults to axis=-1, the same axis of the 2-D scores "
+        "(on numpy 2.0-2.2 axis is required and every batch test fails)"
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (18, 19, 20, 23, 24, 28, 29, 30, 31)],
+        "another positive block size: rows are solved independently, so any blocking gives the same rows",
+    ),
+    "allocators.exact.xǁExactMapǁsolve__mutmut_13": (
+        "peak = max(|tau|, 1): demands below 1 go unscaled; the map is positively homogeneous, so the same "
+        "thrust to rounding (the scaling only guards against overflow; subnormal demands round alike)"
+    ),
+    "allocators.exact.xǁExactMapǁsolve__mutmut_51": (
+        "t* < 1 vs <= 1: at t* = 1 exactly t = 1 / peak, so the factors peak and 1 / t agree to one rounding"
+    ),
+    "allocators.exact.xǁAttainableǁgauge__mutmut_23": (
+        "rank 0, |x| > 1 vs > 0: off_range then sets every nonzero row to inf alike"
+    ),
+    "allocators.exact.xǁAttainableǁvertices__mutmut_39": (
+        "score > vs >= 1 - 1e-9: differ only for a corner whose score equals 1 - 1e-9 to the last bit"
+    ),
+    "allocators.exact.xǁExactMapǁ_uncontrollable__mutmut_4": (
+        "rank 0 judged controllable: the map of rank 0 is zero, so the thrust and t are zero anyway"
+    ),
+    "allocators.exact.xǁExactMapǁ_uncontrollable__mutmut_7": (
+        "< vs <= RANGE_TOL |x|: differ only when both norms are equal to the last bit (x = 0 returns earlier)"
+    ),
+    "allocators.exact.x__grouped__mutmut_13": (
+        "bincount without minlength: only trailing zero counts go missing, and flatnonzero skips zeros alike"
+    ),
+    "allocators.exact.x__grouped__mutmut_22": (
+        "each facet's slice runs to the end: later facets (ascending) overwrite the extra rows, same result"
+    ),
+    "allocators.exact.xǁExactMapǁ_rows__mutmut_1": (
+        "the flat path skipped: a faster route to the same M_f tau as the grouped path (equal to rounding)"
     ),
     **dict.fromkeys(
         [f"allocators.exact.x_direction_preserving__mutmut_{n}" for n in (8, 10, 19)],
@@ -161,29 +379,46 @@ def config(module: str, tests: tuple[str, ...]) -> str:
         "[mutmut]",
         f"source_paths = {package}",
         f"only_mutate = {module}",
-        f"also_copy =\n    {others}",
-        "pytest_add_cli_args =\n    -p\n    no:nbmake\n    -o\n    addopts=\n    -q\n    -x",
+        f"also_copy =\n    {others}\n    conftest.py",
+        f"timeout_multiplier = {TIMEOUT_MULTIPLIER}",
+        "pytest_add_cli_args =\n    "
+        + "\n    ".join(["-p", "no:nbmake", "-p", "no:cacheprovider", "-o", "addopts=", "-q", "-x"]),
         "pytest_add_cli_args_test_selection =\n    " + "\n    ".join(tests),
     ]
     return "\n".join(lines) + "\n"
 
 
-def run(module: str, jobs: int, only: tuple[str, ...] = ()) -> int:
+def run(
+    module: str,
+    jobs: int,
+    only: tuple[str, ...] = (),
+    scratch: str | None = None,
+    tests: tuple[str, ...] = (),
+) -> int:
     """Mutate ``module`` in a scratch copy of the checkout (only the mutants named or matched by the
-    ``only`` globs, if any); print the survivors and the counts; mutmut's exit code."""
+    ``only`` globs, if any); print the survivors and the counts; mutmut's exit code.
+
+    ``scratch``: a directory to keep (mutmut's results and statistics stay there, so a second call only
+    tests what changed or what ``only`` names); by default a temporary one, removed afterwards.
+    ``tests``: pytest arguments in place of :data:`MODULES`' selection (e.g. every test file that touches the
+    module, to re-test the survivors of a run with the fast selection).
+    """
     if module not in MODULES:
         raise SystemExit(f"no test selection for {module!r}; known: {', '.join(MODULES)}")
     tracked = subprocess.run(
         ["git", "ls-files"], cwd=ROOT, check=True, capture_output=True, text=True
     ).stdout.split()
-    with tempfile.TemporaryDirectory(prefix="mutation-") as scratch:
+    with contextlib.ExitStack() as stack:
+        if scratch is None:
+            scratch = stack.enter_context(tempfile.TemporaryDirectory(prefix="mutation-"))
         work = Path(scratch)
         for name in tracked:
             target = work / name
             target.parent.mkdir(parents=True, exist_ok=True)
             if (ROOT / name).is_file():
                 shutil.copy2(ROOT / name, target)
-        (work / "setup.cfg").write_text(config(module, MODULES[module]))
+        (work / "setup.cfg").write_text(config(module, tests or MODULES[module]))
+        (work / "conftest.py").write_text(ORDER.replace("ORACLES", repr(ORACLES)))
         mutmut = [sys.executable, "-m", "mutmut"]
         code = subprocess.run(
             [*mutmut, "run", "--max-children", str(jobs), *only], cwd=work, check=False
@@ -214,12 +449,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=2, help="mutants tested at once (default 2)")
     parser.add_argument("--list", action="store_true", help="the modules and their tests")
     parser.add_argument("--only", nargs="+", default=(), help="mutant names or globs to test (default all)")
+    parser.add_argument("--scratch", metavar="DIR", help="keep mutmut's state here (default: temporary)")
+    parser.add_argument("--tests", nargs="+", default=(), help="pytest arguments instead of MODULES'")
     args = parser.parse_args(argv)
     if args.list or args.module is None:
         for module, tests in MODULES.items():
             print(f"{module}: {' '.join(tests)}")
         return 0
-    return run(args.module, args.jobs, tuple(args.only))
+    return run(args.module, args.jobs, tuple(args.only), args.scratch, tuple(args.tests))
 
 
 if __name__ == "__main__":
