@@ -452,6 +452,14 @@ def allocate(args: argparse.Namespace) -> int:
     if bounds is not None and "bounds" not in options:
         options["bounds"] = bounds
     allocator = allocators.create(args.allocator, effectiveness, **options)
+    search = getattr(allocator, "search", None)
+    if search is not None:  # the QPSO-based allocators: what the calls cost, said before making them
+        print(
+            f"note: {args.allocator} searches with QPSO, {search.particles} particles x {search.iterations} "
+            f"iterations per call, {1 + WARM_CALLS} calls (the first and {WARM_CALLS} timed); "
+            "--option iterations=N changes it",
+            file=sys.stderr,
+        )
     allocation = allocator.allocate(args.demand, args.weights)
     warm = [allocator.allocate(args.demand, args.weights).solve_time for _ in range(WARM_CALLS)]
     lines = {

@@ -56,6 +56,18 @@ def test_allocate_passes_options_to_the_allocator(capsys):
     assert fields["thrust"] == "[0.214286 0.357143 0.214286 -1]"  # Table 1, scaling column
 
 
+def test_allocate_says_what_a_qpso_search_costs_before_it_runs(capsys):
+    """A large --option iterations ran silently for hours: the budget is said first, on stderr."""
+    options = ["--option", "iterations=7", "--option", "particles=5"]
+    code, out, err = run(
+        capsys, "allocate", "--allocator", "qpso", "--demand", "0.41", "0.35", "0.27", *options
+    )
+    assert code == 0 and "thrust" in out
+    assert "QPSO, 5 particles x 7 iterations per call, 6 calls" in err
+    code, out, err = run(capsys, "allocate", "--demand", "0.41", "0.35", "0.27")
+    assert code == 0 and "QPSO" not in err
+
+
 def test_allocate_reads_a_user_effectiveness_matrix(capsys, tmp_path):
     matrix = tmp_path / "two.csv"
     matrix.write_text("1,1,0\n0,0,1\n")
