@@ -814,7 +814,7 @@ def _reproduce_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--campaign",
         action="store_true",
-        help="also the BlueROV2 Heavy's 5-seed campaign (720 runs: hours; resumed from "
+        help="also the BlueROV2 Heavy's 5-seed campaign (576 runs: hours; resumed from "
         "DIR/campaign-heavy/runs; with --quick its 36-run smoke test)",
     )
     parser.add_argument(
@@ -875,7 +875,8 @@ def _campaign_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="the BlueROV2 Heavy's grid: helix, helix-fast, lawnmower, station-keeping x ideal, lab-tank, "
         "harbour x fault knowledge true, estimated, none x linf, qp, hybrid, pinv x --seeds seeds "
-        "(720 runs at 5 seeds; --quick: 36 five-second helices); --dt and --duration apply",
+        "(576 runs at 5 seeds, one seed under ideal but for hybrid; --quick: 36 five-second helices); "
+        "--dt and --duration apply",
     )
     parser.add_argument("--scenario", choices=scenarios.names(), default="circle", help="default circle")
     parser.add_argument(

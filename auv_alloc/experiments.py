@@ -15,7 +15,7 @@ returning what it wrote:
 * :func:`study_runs`, :func:`study_table`, :func:`healthy_table`, :func:`reproduce_section`: the Heavy's
   study, every faulted scenario through ``linf``, ``qp``, ``hybrid`` and without accommodation, each with
   and without the rate-limit box, and its section of ``index.md``;
-* :func:`reproduce_campaign`: the Heavy's campaign (:func:`benchmarks.campaign.heavy_grid`, 720 runs
+* :func:`reproduce_campaign`: the Heavy's campaign (:func:`benchmarks.campaign.heavy_grid`, 576 runs
   over seeds and conditions), resumable, and its part of ``index.md``; :func:`reproduce` runs it only
   when asked (``campaign=True``, ``auv-alloc reproduce --campaign``), since it takes hours where the
   rest takes minutes (README, "Heavy campaign");

@@ -166,9 +166,12 @@ def heavy_grid(
 ) -> list[CampaignRun]:
     """The BlueROV2 Heavy's campaign: every (scenario, conditions, knowledge, allocator) x ``seeds`` seeds.
 
-    The vehicle's own T200 thrusters (``max_thrust`` None). The ideal preset is deterministic but for
-    hybrid's QPSO, which the seed also drives, so it too gets every seed. The default is 4 x 3 x 3 x 4
-    cells x 5 seeds = 720 runs of 40 to 80 s.
+    The vehicle's own T200 thrusters (``max_thrust`` None). The ideal preset has no noise and no current,
+    so a run's seed drives only the QPSO of the seeded allocators (``hybrid``): under ``ideal`` the others
+    run one seed (seed 0), as :func:`grid` does for Odin (the helix's ideal cells, 5 seeds each with every
+    allocator, gave identical metrics for every seed). The default is 4 scenarios x (ideal: 3 knowledge x
+    (3 allocators x 1 + hybrid x 5 seeds); lab-tank and harbour: 2 x 3 x 4 x 5 seeds) = 576 runs of 40 to
+    80 s.
     """
     for name in scenarios_:
         if scenarios.get(name).vehicle != "bluerov2-heavy":
@@ -183,8 +186,15 @@ def heavy_grid(
         for name in conditions
         for known in knowledge
         for allocator in allocators
-        for seed in range(seeds)
+        for seed in range(seeds if _seeded(allocator) or not presets.get(name).ideal else 1)
     ]
+
+
+def _seeded(allocator: str) -> bool:
+    """Whether ``allocator`` draws random numbers (its runs differ by seed even under ideal conditions)."""
+    from allocators import registry
+
+    return bool(registry.allocator_class(allocator).seeded)
 
 
 def heavy_quick_grid() -> list[CampaignRun]:

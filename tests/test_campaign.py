@@ -205,7 +205,11 @@ def test_a_campaign_on_a_real_dask_cluster_gives_the_process_pool_s_results(tmp_
 
 def test_the_heavy_grid_is_every_scenario_preset_knowledge_allocator_and_seed():
     runs = campaign.heavy_grid(seeds=5)
-    assert len(runs) == 4 * 3 * 3 * 4 * 5 and len({run.key for run in runs}) == len(runs)
+    # lab-tank and harbour: every seed; ideal (no noise, no current): hybrid's QPSO every seed, the rest one
+    assert len(runs) == 4 * 3 * (2 * 4 * 5 + (3 + 5)) and len({run.key for run in runs}) == len(runs)
+    ideal = [run for run in runs if run.conditions == "ideal"]
+    assert {run.seed for run in ideal if run.allocator == "hybrid"} == set(range(5))
+    assert {run.seed for run in ideal if run.allocator != "hybrid"} == {0}
     assert {run.scenario for run in runs} == {"helix", "helix-fast", "lawnmower", "station-keeping"}
     assert {run.conditions for run in runs} == {"ideal", "lab-tank", "harbour"}
     assert {run.fault_knowledge for run in runs} == {"true", "estimated", "none"}
@@ -221,9 +225,9 @@ def test_a_heavy_campaign_summarises_medians_and_bands_per_cell(tmp_path):
         ("station-keeping",), ("ideal", "harbour"), ("true",), ("linf",), seeds=2, duration=1.0
     )
     done = campaign.run_campaign(runs, tmp_path, jobs=1)
-    assert done.computed == 4 and campaign.is_heavy(done.results)
+    assert done.computed == 3 and campaign.is_heavy(done.results)  # ideal linf: one seed
     table = campaign.heavy_summary(done.results)
-    assert list(table["conditions"]) == ["ideal", "harbour"] and (table["n"] == 2).all()
+    assert list(table["conditions"]) == ["ideal", "harbour"] and list(table["n"]) == [1, 2]
     harbour = done.results[done.results["conditions"] == "harbour"]
     row = table[table["conditions"] == "harbour"].iloc[0]
     max_cm = 100.0 * harbour["max_position_error"]
