@@ -73,6 +73,7 @@ PATHS: tuple[str, ...] = (
     "plan.solve_many",
 )
 
+
 def layouts() -> dict[str, np.ndarray]:
     """Every layout of the profile, normalised so that each row's absolute sum is 1 (Eq. 12's rule)."""
     from plant.vehicles.bluerov2_heavy import bluerov2_heavy
