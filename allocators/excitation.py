@@ -44,7 +44,6 @@ from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import null_space
-from scipy.signal import max_len_seq
 
 from allocators.base import Allocator
 from allocators.results import Allocation
@@ -87,6 +86,10 @@ class MultiSine:
 
 @lru_cache(maxsize=8)
 def _sequence(bits: int) -> np.ndarray:
+    # imported here: scipy.signal (and the scipy.stats it imports) take seconds to import, which every
+    # closed loop paid through closedloop.simulate -> allocators.excitation, PRBS or not
+    from scipy.signal import max_len_seq
+
     sequence = 2.0 * max_len_seq(bits)[0].astype(float) - 1.0
     sequence.setflags(write=False)
     return sequence

@@ -73,7 +73,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.stats import chi2
 
 from plant.integrators import rk4_step
 from plant.sensors import Measurement
@@ -465,6 +464,8 @@ class ExtendedKalmanFilter:
         if self.settings.gate >= 1.0:
             return True
         if size not in self._thresholds:
+            from scipy.stats import chi2  # imported when a gate is first needed: scipy.stats takes ~1 s
+
             self._thresholds[size] = float(chi2.ppf(self.settings.gate, size))
         rejected = self._rejections.get(sensor, 0)
         if distance <= self._thresholds[size] or rejected >= self.settings.max_rejections:
