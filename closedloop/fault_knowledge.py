@@ -17,7 +17,8 @@
   the motors deliver by the identified thruster response (the conditions' lag and rate limit replayed
   on the commands, :func:`plant.thruster_dynamics.respond`) instead of the command; its RLS has a lower
   information floor (:data:`IDENTIFIED_MIN_EXCITATION`), since excitation keeps every thruster moving;
-  it reports the ratios of the RLS's parameters (:func:`normalised`); and detection needs
+  it reports the ratios of the RLS's parameters within each null-space group of thrusters
+  (:func:`null_space_groups`, :func:`normalised`); and detection needs
   the residual to point along the thruster's own column, and no alarm is raised in the start-up
   transient (:mod:`estimation.isolation`). ``"estimated"`` is left exactly as it was.
 
@@ -37,7 +38,7 @@ on; the estimate it returns is used from step k + 1 (causal, one step behind). E
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any, Literal
 
@@ -177,6 +178,7 @@ class Identifier:
         self._rls = ThrusterFaultEstimator(rhs, effectiveness, scale, settings)
         m = effectiveness.shape[1]
         self._detector = IsolatingDetector(m, settings, IsolationSettings())
+        self._groups = null_space_groups(effectiveness)
         self._thrusters = thrusters
         self._bounds = bounds
         self._motors = np.zeros(m)
@@ -191,7 +193,7 @@ class Identifier:
             self._motors = np.asarray(thrust, dtype=float)
         prior = self._rls.parameters
         estimate = self._rls.update(time, state, self._motors)
-        weights = normalised(self._rls.parameters)
+        weights = normalised(self._rls.parameters, self._groups)
         y, phi = self._rls.regression
         alarms = self._detector.update(time, weights, estimate.confidence, y - phi @ prior, phi)
         return replace(
@@ -199,19 +201,68 @@ class Identifier:
         )
 
 
-def normalised(parameters: np.ndarray) -> np.ndarray:
-    """w_hat = clip(theta / max_i theta_i, 0, 1): the strongest thruster is taken as healthy.
+def normalised(parameters: np.ndarray, groups: Sequence[np.ndarray] | None = None) -> np.ndarray:
+    """w_hat_i = clip(theta_i / max_{k in g(i)} theta_k, 0, 1): the strongest thruster of each group is
+    taken as healthy.
 
-    A drag model that is off by a factor (the lab tank's quadratic drag against the linear model:
-    theta = 1.8 on every healthy thruster of the Heavy's helix, seed 0) scales every theta alike; at a
-    steady speed no thrust pattern tells that from a common loss of all thrusters, so ``"identified"``
-    assumes at least one thruster is healthy and reads only the ratios. If no theta is positive, all
-    weights are 0.
+    ``groups`` partitions the thrusters (:func:`null_space_groups`; default: one group of all). A drag
+    model that is off by a factor (the lab tank's quadratic drag against the linear model: theta = 1.8 on
+    every healthy thruster of the Heavy's helix, seed 0) scales every theta of a group alike; at a steady
+    speed no thrust pattern tells that from a common loss of the group's thrusters, so ``"identified"``
+    assumes at least one thruster per group is healthy and reads only the ratios within it. If no theta
+    of a group is positive, the group's weights are 0.
     """
-    top = float(np.max(parameters))
-    if top <= 0.0:
-        return np.zeros_like(parameters)
-    return np.clip(parameters / top, 0.0, 1.0)
+    theta = np.asarray(parameters, dtype=float)
+    out = np.zeros_like(theta)
+    for group in [np.arange(theta.size)] if groups is None else groups:
+        top = float(np.max(theta[group]))
+        if top > 0.0:
+            out[group] = np.clip(theta[group] / top, 0.0, 1.0)
+    return out
+
+
+def null_space_groups(effectiveness: np.ndarray, tol: float = 1e-9) -> list[np.ndarray]:
+    """The finest partition of the thrusters into groups whose null spaces of B add up to B's.
+
+    Thrusters i and k share a group when P_ik != 0 (|P_ik| > ``tol``), P = N N^T the orthogonal projector
+    onto null(B) (basis-free: any orthonormal basis N gives the same P), and groups are the connected
+    components of that graph. If some thruster lies outside null(B)'s support (P_ii = 0: no excitation
+    moves it, as for a square B), a group of its own would always read 1, so then the partition is one
+    group of all thrusters (the global ratio, as before).
+
+    Why this is the unit of :func:`normalised`. The RLS sees r = G diag(T) w (``estimation.faults``) with
+    T = T_0 + n(t): the steady thrust T_0 and the excitation n(t) = diag(w_hat)^-1 N a(t) in the null space
+    of B diag(w_hat) (``allocators.excitation``). An error delta = theta - w moves r by G diag(T) delta; on
+    the excitation part G diag(delta) n = G diag(delta / w_hat) N a, which vanishes for every a exactly when
+    B diag(delta / w_hat) N = 0. With delta = alpha_g w_hat on a group g whose null space N_g is one block
+    of N (P_ik = 0 across groups), B diag(1_g) N = B_g N_g = B N = 0: scaling a group's weights by a
+    common factor is invisible to the excitation, and only the steady part, alpha_g B_g diag(T_0,g) w_g,
+    the wrench the group holds, tells it. At station keeping the Heavy's horizontals hold almost none
+    (and an unmodelled drag reads as a factor on it): their common factor is unobservable. Groups with
+    a null-space coupling between them (P_ik != 0) share the factor and are read out together. The
+    Heavy's B gives {1, 2, 3, 4} (horizontals, null vector (1, 1, 1, 1)) and {5, 6, 7, 8} (verticals,
+    (1, -1, -1, 1)); Odin's one group of all four, where :func:`normalised` is the global ratio.
+    """
+    b = np.asarray(effectiveness, dtype=float)
+    m = b.shape[1]
+    singular = np.linalg.svd(b, compute_uv=False)
+    rank = int(np.sum(singular > max(b.shape) * np.finfo(float).eps * max(singular.max(initial=0.0), 1.0)))
+    basis = np.linalg.svd(b)[2][rank:].T  # orthonormal columns spanning null(B)
+    linked = np.abs(basis @ basis.T) > tol
+    if not np.all(np.diag(linked)):
+        return [np.arange(m)]
+    label = -np.ones(m, dtype=int)
+    for start in range(m):
+        if label[start] >= 0:
+            continue
+        label[start] = start
+        stack = [start]
+        while stack:
+            i = stack.pop()
+            for k in np.flatnonzero(linked[i] & (label < 0)):
+                label[k] = start
+                stack.append(int(k))
+    return [np.flatnonzero(label == g) for g in sorted(set(label.tolist()))]
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:

@@ -99,3 +99,69 @@ def test_identified_knowledge_runs_in_the_loop_and_leaves_estimated_alone():
     assert {d["thruster"] for d in identified.attrs["detections"]} <= {1}  # only the truly dead thruster 1
     w_hat = identified[[f"w_hat_{i}" for i in range(1, 5)]].to_numpy()
     assert np.all((w_hat >= 0.0) & (w_hat <= 1.0))
+
+
+def test_null_space_groups_are_the_blocks_of_a_block_diagonal_effectiveness():
+    """Hand-solved: B = [[1, 1, 0, 0], [0, 0, 1, 1]] has null(B) = span{(1, -1, 0, 0), (0, 0, 1, -1)}, so
+    P = N N^T is block diagonal and the groups are {0, 1} and {2, 3}; a row coupling thrusters 1 and 2
+    (third row (0, 1, 1, 0)) leaves null(B) = span{(1, -1, 1, -1)}, one group of all."""
+    from closedloop.fault_knowledge import null_space_groups
+
+    split = null_space_groups(np.array([[1.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0]]))
+    assert [g.tolist() for g in split] == [[0, 1], [2, 3]]
+    coupled = null_space_groups(np.array([[1.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 1.0], [0.0, 1.0, 1.0, 0.0]]))
+    assert [g.tolist() for g in coupled] == [[0, 1, 2, 3]]
+
+
+def test_null_space_groups_fall_back_to_one_group_when_a_thruster_cannot_be_excited():
+    """A square, invertible B has null(B) = {0}: no thruster can be excited, so no group of its own."""
+    from closedloop.fault_knowledge import null_space_groups
+
+    assert [g.tolist() for g in null_space_groups(np.array([[1.0, 0.5], [0.0, 1.0]]))] == [[0, 1]]
+
+
+def test_null_space_groups_of_the_heavy_are_its_horizontals_and_its_verticals():
+    """The Heavy's null vectors, checked by hand on B's rows: (1, 1, 1, 1, 0, 0, 0, 0) (the horizontals'
+    x, y, yaw, roll and pitch entries cancel in pairs) and (0, 0, 0, 0, 1, -1, -1, 1) (the verticals')."""
+    from closedloop.fault_knowledge import null_space_groups
+
+    b = vehicles.get("bluerov2-heavy").effectiveness
+    for vector in (np.r_[np.ones(4), np.zeros(4)], np.r_[np.zeros(4), 1.0, -1.0, -1.0, 1.0]):
+        np.testing.assert_allclose(b @ vector, 0.0, atol=1e-12)
+    assert [g.tolist() for g in null_space_groups(b)] == [[0, 1, 2, 3], [4, 5, 6, 7]]
+    assert [g.tolist() for g in null_space_groups(vehicles.get("odin").effectiveness)] == [[0, 1, 2, 3]]
+
+
+def test_a_common_factor_on_a_null_space_group_is_invisible_to_the_excitation():
+    """The reason for reading ratios per group: with n = diag(w_hat)^-1 N a in the null space of
+    B diag(w_hat), an error delta = alpha w_hat on the Heavy's horizontals moves B diag(delta) n by 0,
+    while an error on one horizontal alone does not."""
+    b = vehicles.get("bluerov2-heavy").effectiveness
+    w_hat = np.array([0.5, 1.0, 0.9, 1.0, 0.2, 1.0, 1.0, 0.8])
+    basis = np.linalg.svd(b * w_hat)[2][6:].T  # null(B diag(w_hat)), two vectors
+    rng = np.random.default_rng(0)
+    excitation = basis @ rng.normal(size=(2, 20))  # thrust moves n(t), 20 instants
+    on_group = np.r_[0.3 * w_hat[:4], np.zeros(4)]
+    assert np.max(np.abs(b @ (on_group[:, None] * excitation))) < 1e-12
+    one = np.r_[0.3 * w_hat[0], np.zeros(7)]
+    assert np.max(np.abs(b @ (one[:, None] * excitation))) > 1e-3
+
+
+def test_normalised_reads_the_ratios_within_each_group():
+    from closedloop.fault_knowledge import normalised
+
+    groups = [np.array([0, 1]), np.array([2, 3])]
+    np.testing.assert_allclose(normalised(np.array([0.9, 0.45, 0.6, 0.3]), groups), [1.0, 0.5, 1.0, 0.5])
+    np.testing.assert_allclose(normalised(np.array([0.9, 0.45, -0.1, 0.0]), groups), [1.0, 0.5, 0.0, 0.0])
+    np.testing.assert_allclose(normalised(np.array([0.9, 0.45, 0.6, 0.3])), [1.0, 0.5, 2 / 3, 1 / 3])
+
+
+def test_identified_reads_a_factor_on_the_heavys_horizontals_as_healthy_verticals():
+    """The Heavy on the true model with thruster 1 at 0.5, except that every horizontal gives 0.8 of its
+    thrust more (an unmodelled factor on the horizontal group, as a drag error per DOF reads). The
+    horizontals' effective weights are 0.4, 0.8, 0.8, 0.8: per group their ratios (0.5, 1, 1, 1) and the
+    verticals' (1, 1, 1, 1) are the oracle; one global ratio would read the horizontals 0.4, 0.8, 0.8, 0.8."""
+    weights = np.array([0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
+    factor = np.r_[np.full(4, 0.8), np.ones(4)]
+    history = steady_run("bluerov2-heavy", weights * factor, Excitation(amplitude=0.15), 25.0)
+    np.testing.assert_allclose(history[-1], weights, atol=0.05)
