@@ -42,6 +42,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from allocators import registry
 from benchmarks import atomic
 from benchmarks.runner import CorruptResultError, ResumeWarning, completed
 from closedloop import conditions as presets
@@ -192,8 +193,6 @@ def heavy_grid(
 
 def _seeded(allocator: str) -> bool:
     """Whether ``allocator`` draws random numbers (its runs differ by seed even under ideal conditions)."""
-    from allocators import registry
-
     return bool(registry.allocator_class(allocator).seeded)
 
 

@@ -43,7 +43,9 @@ from dataclasses import replace
 from typing import Any, Literal
 
 import numpy as np
+from scipy.sparse.csgraph import connected_components
 
+from allocators import rank
 from plant.thruster_dynamics import ThrusterModel, respond
 
 Knowledge = Literal["true", "none", "estimated", "identified"]
@@ -245,24 +247,13 @@ def null_space_groups(effectiveness: np.ndarray, tol: float = 1e-9) -> list[np.n
     """
     b = np.asarray(effectiveness, dtype=float)
     m = b.shape[1]
-    singular = np.linalg.svd(b, compute_uv=False)
-    rank = int(np.sum(singular > max(b.shape) * np.finfo(float).eps * max(singular.max(initial=0.0), 1.0)))
-    basis = np.linalg.svd(b)[2][rank:].T  # orthonormal columns spanning null(B)
+    _, singular, vt = np.linalg.svd(b)
+    basis = vt[int(rank.rank_of_singular_values(singular)) :].T  # orthonormal columns spanning null(B)
     linked = np.abs(basis @ basis.T) > tol
     if not np.all(np.diag(linked)):
         return [np.arange(m)]
-    label = -np.ones(m, dtype=int)
-    for start in range(m):
-        if label[start] >= 0:
-            continue
-        label[start] = start
-        stack = [start]
-        while stack:
-            i = stack.pop()
-            for k in np.flatnonzero(linked[i] & (label < 0)):
-                label[k] = start
-                stack.append(int(k))
-    return [np.flatnonzero(label == g) for g in sorted(set(label.tolist()))]
+    count, label = connected_components(linked, directed=False)
+    return [np.flatnonzero(label == g) for g in range(count)]
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
