@@ -1,5 +1,6 @@
 """Mutation testing with mutmut, one module at a time, each against only the tests that cover it.
 
+    pip install -e ".[mutation]"  # mutmut, the version whose mutant names EQUIVALENT uses
     python .ci/mutation.py allocators/pseudo_inverse.py [--jobs 2]
     python .ci/mutation.py plant/rigid_body.py --only 'plant.rigid_body.x__six__mutmut_*'
     python .ci/mutation.py allocators/exact.py --scratch /tmp/mutation-exact   # keep mutmut's state
@@ -48,6 +49,7 @@ MODULES: dict[str, tuple[str, ...]] = {
     "qpso/swarm.py": ("tests/test_qpso.py",),
     "allocators/exact.py": (  # the 2000-case LP agreement runs in its 48-case form here
         "tests/test_exact.py",
+        "tests/test_exact_edges.py",
         "--deselect=tests/test_exact.py::test_map_agrees_with_independent_lp_on_random_faults_bounds_and_demands",
     ),
     "plant/rigid_body.py": (

@@ -7,7 +7,8 @@ Four linear maps tau -> T, one per ``base``:
 * ``wpinv``: T = (B W)^+ tau, the Moore-Penrose inverse of the *effective* matrix of Eq. 16. This is what
   reproduces the paper's Tables 1 and 2 (see docs/paper-errata.md).
 * ``inverse``: Eq. 13, the dead columns deleted and the square rest inverted (:func:`inverse_map`).
-* ``eq17``: T = W^-1 B^T (B W^-1 B^T)^-1 tau, Eq. 17 exactly as printed. It is the classical weighted
+* ``eq17``: T = W^-1 B^T (B W^-1 B^T)^-1 tau, Eq. 17 exactly as printed (computed as the same map
+  W^-1/2 (B W^-1/2)^+, which judges rank on B's own singular values). It is the classical weighted
   least-norm solution (min sum_i w_i T_i^2 s.t. B T = tau), which solves B T = tau, *not* Eq. 16's
   B W T = tau: the printed formula and the tables disagree. Dead thrusters (w_i = 0) make W^-1 undefined;
   they are left out (W^+ in place of W^-1), i.e. Eq. 17 over the live thrusters.
@@ -54,9 +55,11 @@ def thrust_map(effectiveness: np.ndarray, weights: np.ndarray, base: Base) -> np
         maps = np.array([inverse_map(b, row) for row in rows]).reshape(len(rows), *b.T.shape)
         return maps.reshape(*w.shape[:-1], *b.T.shape)
     if base == "eq17":
-        inverse_weights = np.divide(1.0, w, out=np.zeros_like(w), where=w > 0.0)  # W^+
-        b_w_inv = b * inverse_weights[..., None, :]  # B W^-1
-        return np.swapaxes(b_w_inv, -1, -2) @ np.linalg.pinv(b_w_inv @ b.T, rtol=RANK_TOL)
+        # W^-1 B^T (B W^-1 B^T)^+ = W^-1/2 (B W^-1/2)^+ (A^+ = A^T (A A^T)^+ with A = B W^-1/2): the same
+        # map without forming the Gramian, which squares B's condition number and would judge its rank by
+        # the squared singular values (RANK_TOL on B W^-1 B^T drops directions of B below 1e-5, not 1e-10)
+        root = np.sqrt(np.divide(1.0, w, out=np.zeros_like(w), where=w > 0.0))  # (W^+)^1/2
+        return root[..., :, None] * np.linalg.pinv(b * root[..., None, :], rtol=RANK_TOL)
     raise OptionError(f"unknown pseudo-inverse base {base!r}; choose one of {', '.join(BASES)}")
 
 

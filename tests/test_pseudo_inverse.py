@@ -109,6 +109,31 @@ def test_a_singular_value_below_the_rank_tolerance_counts_as_zero_in_every_map(b
     assert np.abs(thrust_map(NEAR, np.ones(4), base)).max() < 10.0
 
 
+NEARLY = np.array([[1.0, 0.0, 0.5, 0.5], [0.0, 1.0, 0.5, -0.5], [1.0, 1e-7, 0.5, 0.5 + 1e-7]])
+
+
+@pytest.mark.parametrize("base", ["pinv", "wpinv", "eq17"])
+def test_a_direction_of_b_above_the_rank_tolerance_is_reached_by_every_map_eq17_included(base):
+    """B's smallest singular value here is about 1e-7 of its largest, above RANK_TOL (1e-10): every map
+    keeps that direction, so B P = I. Eq. 17's Gramian B W^-1 B^T squares it to about 1e-14, below
+    RANK_TOL: a map that judged rank there would drop the direction (B P != I)."""
+    from allocators.pseudo_inverse import thrust_map
+
+    singular = np.linalg.svd(NEARLY, compute_uv=False)
+    assert 1e-9 < singular[-1] / singular[0] < 1e-6
+    np.testing.assert_allclose(NEARLY @ thrust_map(NEARLY, np.ones(4), base), np.eye(3), atol=1e-6)
+
+
+def test_eq17_is_the_weighted_least_norm_map_of_the_printed_formula():
+    """Oracle: Eq. 17 as printed, W^-1 B^T (B W^-1 B^T)^-1 with np.linalg.inv, on Odin (well conditioned)."""
+    from allocators.pseudo_inverse import thrust_map
+
+    weights = np.array([0.5, 1.0, 0.25, 0.8])
+    w_inv = np.diag(1.0 / weights)
+    printed = w_inv @ B.T @ np.linalg.inv(B @ w_inv @ B.T)
+    np.testing.assert_allclose(thrust_map(B, weights, "eq17"), printed, atol=1e-12)
+
+
 @pytest.mark.parametrize("base", ["pinv", "wpinv", "eq17", "inverse"])
 def test_maps_of_stacked_and_integer_weights_are_the_maps_of_each_row(base):
     from allocators.pseudo_inverse import thrust_map
@@ -221,6 +246,40 @@ def test_truncation_clips_to_a_per_call_box_and_scaling_hands_it_to_the_exact_lp
     assert scaled.fallback == "scale cannot honour per-call bounds: exact LP"
     exact = allocators.create("linf").allocate(demand, weights, lower=lower, upper=upper)
     np.testing.assert_allclose(scaled.thrust, exact.thrust, atol=1e-9)
+
+
+def test_a_per_call_box_that_cuts_a_raw_thrust_inside_the_static_bounds_truncates_and_says_so():
+    """The box, not the static band, decides the outcome: thruster 0's raw thrust is well inside [-1, 1]
+    but above the box's upper side."""
+    demand = np.array([0.2, 0.1, 0.05])
+    plan = allocators.create("wpinv").prepare(np.ones(4))
+    raw = plan.raw_thrust(demand)
+    assert np.abs(raw).max() < 0.5
+    lower, upper = np.full(4, -1.0), np.full(4, 1.0)
+    upper[0] = raw[0] - 0.05
+    result = plan.solve(demand, lower=lower, upper=upper)
+    assert result.outcome is Outcome.TRUNCATED and result.fallback is None
+    assert result.thrust[0] == upper[0]
+    np.testing.assert_array_equal(result.thrust[1:], raw[1:])
+
+
+@pytest.mark.parametrize("side", ["lower", "upper"])
+@pytest.mark.parametrize("outside", [0.0, 0.5e-12])
+def test_a_raw_thrust_on_a_box_edge_or_within_round_off_beyond_is_unsaturated_and_lands_on_it(side, outside):
+    """ROUND_OFF (1e-12) of a per-call box's side counts as inside it: on the edge or half of that
+    beyond, the outcome is ``unsaturated`` and the thrust is put onto the side, never beyond it."""
+    demand = np.array([0.2, 0.1, 0.05])
+    plan = allocators.create("wpinv").prepare(np.ones(4))
+    raw = plan.raw_thrust(demand)
+    lower, upper = np.full(4, -1.0), np.full(4, 1.0)
+    if side == "lower":
+        lower[0] = raw[0] + outside
+    else:
+        upper[0] = raw[0] - outside
+    result = plan.solve(demand, lower=lower, upper=upper)
+    assert result.outcome is Outcome.UNSATURATED and result.fallback is None
+    assert np.all(result.thrust >= lower) and np.all(result.thrust <= upper)
+    assert result.thrust[0] == (lower[0] if side == "lower" else upper[0])
 
 
 def test_a_plan_s_map_is_read_only_and_dead_thrusters_get_exactly_nothing():
