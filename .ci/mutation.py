@@ -144,15 +144,20 @@ EQUIVALENT: dict[str, str] = {
         "an integer B is promoted to float by pinv and by the products with the weights: same maps",
     ),
     "allocators.pseudo_inverse.x_thrust_map__mutmut_41": "reshape takes -2 as the unknown size, like -1",
-    "allocators.pseudo_inverse.x_thrust_map__mutmut_69": "2 W^-1 cancels in Eq. 17's (B 2W^-1 B^T)^-1",
+    "allocators.pseudo_inverse.x_thrust_map__mutmut_70": (
+        "2 W^-1 for W^-1 cancels (Eq. 17 prints 2 W^-1): c W^-1/2 (B c W^-1/2)^+ = W^-1/2 (B W^-1/2)^+"
+    ),
     "allocators.pseudo_inverse.x_inverse_map__mutmut_13": "shape[0] == shape[1] already holds there",
     **dict.fromkeys(
         [f"allocators.pseudo_inverse.xǁPseudoInversePlanǁraw_thrust__mutmut_{n}" for n in (2, 4)],
         "the product with the float map makes any demand float: same thrust",
     ),
     **dict.fromkeys(
-        [f"allocators.pseudo_inverse.xǁPseudoInversePlanǁ_solve__mutmut_{n}" for n in (32, 33)],
+        [f"allocators.pseudo_inverse.xǁPseudoInversePlanǁ_solve__mutmut_{n}" for n in (40, 41)],
         "round-off <= 1e-12 beyond a bound is clipped by the safety net (BOUND_SLACK)",
+    ),
+    "allocators.pseudo_inverse.xǁPseudoInversePlanǁ_solve__mutmut_20": (
+        "the static band computed again, not read from _inside: the same lower - ROUND_OFF, upper + ROUND_OFF"
     ),
     **dict.fromkeys(
         [f"plant.thruster_dynamics.x_respond__mutmut_{n}" for n in (8, 10)],
@@ -188,7 +193,11 @@ EQUIVALENT: dict[str, str] = {
         ],
         "eta[3:7] of a 6-entry eta is eta[3:6]",
     ),
-    "plant.rigid_body.x_inverse_kinematics_rate__mutmut_22": "eta' only meets the float T^-1: same floats",
+    **dict.fromkeys(
+        [f"plant.rigid_body.x_inverse_kinematics_rate__mutmut_{n}" for n in (22, 24)],
+        "eta' only meets the float T^-1: same floats",
+    ),
+    "plant.rigid_body.x_inverse_kinematics_rate__mutmut_26": "eta'[3:7] of a 6-entry eta' is eta'[3:6]",
     **dict.fromkeys(
         [f"plant.rigid_body.x_coriolis_matrix__mutmut_{n}" for n in (3, 5)],
         "nu only meets the float mass matrix in products: same floats",
