@@ -218,10 +218,6 @@ EQUIVALENT: dict[str, str] = {
         + [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (45, 48)],
         "max of a demand without initial=0: a demand has k >= 1 entries, so the same peak",
     ),
-    **dict.fromkeys(
-        [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (51, 60)],
-        "rows with a largest entry below 1 go unscaled: the same thrust to rounding (see solve__mutmut_13)",
-    ),
     "allocators.exact.xǁExactMapǁsolve_many__mutmut_61": "a zero row divided by 2 instead of 1 is still zero",
     **dict.fromkeys(
         [f"allocators.exact.x_linf_lp__mutmut_{n}" for n in (3, 5, 8, 10, 13, 18, 32, 45)]
@@ -337,15 +333,21 @@ EQUIVALENT: dict[str, str] = {
         [f"allocators.exact.xǁExactMapǁsolve_many__mutmut_{n}" for n in (18, 19, 20, 23, 24, 28, 29, 30, 31)],
         "another positive block size: rows are solved independently, so any blocking gives the same rows",
     ),
-    "allocators.exact.xǁExactMapǁsolve__mutmut_13": (
-        "peak = max(|tau|, 1): demands below 1 go unscaled; the map is positively homogeneous, so the same "
-        "thrust to rounding (the scaling only guards against overflow; subnormal demands round alike)"
-    ),
     "allocators.exact.xǁExactMapǁsolve__mutmut_51": (
         "t* < 1 vs <= 1: at t* = 1 exactly t = 1 / peak, so the factors peak and 1 / t agree to one rounding"
     ),
     "allocators.exact.xǁAttainableǁgauge__mutmut_23": (
         "rank 0, |x| > 1 vs > 0: off_range then sets every nonzero row to inf alike"
+    ),
+    **dict.fromkeys(
+        [f"allocators.exact.xǁAttainableǁvertices__mutmut_{n}" for n in (66, 68)],
+        "numpy's default rank tolerance (~1e-15 |g|) for 1e-9 |g|: a corner's tight normals either span the "
+        "range with singular values far above both (distinct planes are PLANE_TOL apart) or miss a direction "
+        "(singular value ~1e-16 |g|), ranked alike by both",
+    ),
+    "allocators.exact.xǁAttainableǁvertices__mutmut_85": (
+        "corner images deduplicated at 13 decimals instead of 12: duplicates (parallel generators) differ by "
+        "round-off ~1e-16, merged alike"
     ),
     "allocators.exact.xǁAttainableǁvertices__mutmut_39": (
         "score > vs >= 1 - 1e-9: differ only for a corner whose score equals 1 - 1e-9 to the last bit"

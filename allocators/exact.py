@@ -141,7 +141,7 @@ class _TooManyFacets(Exception):
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
-    array = np.ascontiguousarray(array, dtype=array.dtype)
+    array = np.ascontiguousarray(array)
     array.setflags(write=False)
     return array
 

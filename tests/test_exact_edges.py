@@ -222,6 +222,30 @@ def test_a_layout_of_64_thrusters_beyond_the_62_bit_plane_codes_has_the_brute_fo
     np.testing.assert_allclose(exact.solve_many(demands)[1], expected, rtol=1e-9)
 
 
+def test_a_short_column_is_judged_in_a_plane_by_its_own_direction_not_by_the_layouts_scale():
+    """The planes a layout's columns span do not change when a column is scaled, so the brute-force count
+    on unit columns is the oracle. Column 4 is 1e-4 long and leaves the plane of columns 1 and 2 by
+    1e-6 rad: against its own length (PLANE_TOL |a_4|) it is off that plane, so there are C(4, 2) = 6
+    planes; against the layout's scale (PLANE_TOL max |a|) it would be counted in it."""
+    direction = np.array([1.0, 1.0, np.sqrt(2.0) * 1e-6])
+    b = np.column_stack([np.eye(3), 1e-4 * direction / np.linalg.norm(direction)])
+    unit = b / np.linalg.norm(b, axis=0)
+    exact = ExactMap.build(b)
+    assert exact.facet_count == 2 * distinct_hyperplanes(unit) == 2 * 6
+    demands = np.random.default_rng(23).normal(size=(6, 3))
+    ones = np.ones(4)
+    expected = [utilisation_lp(b, tau, -ones, ones) for tau in demands]
+    np.testing.assert_allclose(exact.solve_many(demands)[1], expected, rtol=1e-9)
+
+
+def test_more_planes_than_the_limit_are_refused_and_as_many_are_not():
+    """Odin's 4 columns span 6 distinct planes (k = 3): a limit of 5 stops the enumeration, 6 does not."""
+    with pytest.raises(module._TooManyFacets):
+        module.spanned_planes(ODIN_EFFECTIVENESS, limit=5)
+    normals, masks, bases = module.spanned_planes(ODIN_EFFECTIVENESS, limit=6)
+    assert normals.shape == (6, 3) and masks.shape == (6, 4) and bases.shape == (6, 3, 2)
+
+
 def test_demands_of_nearly_the_largest_float_keep_their_direction_on_the_batch_path():
     """tau = 1.7e308 (1, 1, 0) on Odin: t* = 1.7e308 t*(1, 1, 0) overflows to inf (silently, as on the
     single path), the thrust must not: it is the direction-preserving T* / t* of (1, 1, 0), as solve gives."""
