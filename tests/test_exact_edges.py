@@ -226,12 +226,15 @@ def test_a_short_column_is_judged_in_a_plane_by_its_own_direction_not_by_the_lay
     """The planes a layout's columns span do not change when a column is scaled, so the brute-force count
     on unit columns is the oracle. Column 4 is 1e-4 long and leaves the plane of columns 1 and 2 by
     1e-6 rad: against its own length (PLANE_TOL |a_4|) it is off that plane, so there are C(4, 2) = 6
-    planes; against the layout's scale (PLANE_TOL max |a|) it would be counted in it."""
+    planes of two columns each (no three columns lie within 1e-6 rad of one plane); against the layout's
+    scale (PLANE_TOL max |a|) it would be counted in the plane of columns 1 and 2, a degenerate facet."""
     direction = np.array([1.0, 1.0, np.sqrt(2.0) * 1e-6])
     b = np.column_stack([np.eye(3), 1e-4 * direction / np.linalg.norm(direction)])
     unit = b / np.linalg.norm(b, axis=0)
     exact = ExactMap.build(b)
     assert exact.facet_count == 2 * distinct_hyperplanes(unit) == 2 * 6
+    np.testing.assert_array_equal(module.spanned_planes(b)[1].sum(axis=1), [2] * 6)
+    np.testing.assert_array_equal(attainable(b).facets.in_plane.sum(axis=1), [2] * 12)
     demands = np.random.default_rng(23).normal(size=(6, 3))
     ones = np.ones(4)
     expected = [utilisation_lp(b, tau, -ones, ones) for tau in demands]
