@@ -20,8 +20,16 @@ settings.register_profile(
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
+@pytest.hookimpl(tryfirst=True)  # before pytest-xdist's own hook, which reads the groups
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Tests marked ``slow`` run only when asked for (``-m slow``): CI and a plain ``pytest`` skip them."""
+    """Tests marked ``slow`` run only when asked for (``-m slow``): CI and a plain ``pytest`` skip them.
+
+    The tests that read :func:`quick_reproduction` share one worker (``--dist loadgroup``): the
+    reproduction is then run once per session, not once per worker.
+    """
+    for item in items:
+        if "quick_reproduction" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.xdist_group("quick_reproduction"))
     if "slow" in (config.getoption("-m") or ""):
         return
     skip = pytest.mark.skip(reason="slow: run with -m slow")

@@ -125,7 +125,8 @@ def _agreement_with_lp(name: str, scenarios: int, per_scenario: int) -> tuple[in
     return cases, attained
 
 
-@pytest.mark.parametrize("name", sorted(LAYOUTS))
+@pytest.mark.slow  # 2000 cases per layout, ~10 min on 2 cores; CI runs the 48-case form below, the fuzz
+@pytest.mark.parametrize("name", sorted(LAYOUTS))  # profile (benchmarks.fuzz) 1e5 cases of every path
 def test_map_agrees_with_independent_lp_on_random_faults_bounds_and_demands(name):
     cases, attained = _agreement_with_lp(name, 50, 40)
     assert cases == 2000 and 300 < attained < 1700
@@ -134,7 +135,7 @@ def test_map_agrees_with_independent_lp_on_random_faults_bounds_and_demands(name
 @pytest.mark.parametrize("name", sorted(LAYOUTS))
 def test_map_agrees_with_independent_lp_on_a_few_faults_inside_and_beyond_the_attainable_set(name):
     """The same check on 6 scenarios of 8 demands (1, 2 and 3 of them with a dead thruster): seconds, so
-    that the mutation test (.ci/mutation.py) can run it once per mutant."""
+    that CI and the mutation test (.ci/mutation.py, once per mutant) can run it."""
     cases, attained = _agreement_with_lp(name, 6, 8)
     assert cases == 48 and 0 < attained < 48
 
