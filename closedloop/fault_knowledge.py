@@ -9,9 +9,9 @@
   controller sees (the observer's estimate under sensing conditions) and the thrust it commanded; it
   starts from W = I and learns a fault only from the motion it causes. The allocator is re-planned
   only when the estimate has moved by more than :data:`RECONFIGURE` in some weight since it was last
-  told (a deadband): a new weight vector costs a new plan (about 1.5 ms for ``linf`` on Odin, against
-  20 us per call on a cached plan), and changes of 2 % of a thruster's thrust are within the estimate's
-  own noise.
+  told (a deadband): a new weight vector costs a new plan, several calls' worth on a cached one
+  (``python -m benchmarks.speed`` measures both), and changes of 2 % of a thruster's thrust are within
+  the estimate's own noise.
 * ``"identified"``: the same regression, built to be run with null-space excitation
   (``simulate(..., excitation=...)``, :mod:`allocators.excitation`): the estimator is fed the thrust
   the motors deliver by the identified thruster response (the conditions' lag and rate limit replayed
