@@ -133,11 +133,21 @@ def plan_array(
     return prefix if offsets is None or weights is None else extended(prefix, offsets, weights)
 
 
+@_jit
 def extended(prefix: np.ndarray, offsets: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """:func:`plan_array` from its first part [lower, upper, valid], the offsets (P, 2) and the weights."""
-    with np.errstate(divide="ignore"):  # a zero offset (a level whose out-of-plane thrusters are dead)
-        inverse = 1.0 / offsets.T.ravel()
-    return np.concatenate([prefix, inverse, weights])
+    """:func:`plan_array` from its first part [lower, upper, valid], the offsets (P, 2) and the weights.
+
+    Compiled: a plan per fresh weight vector builds one (``prepare``), and one call here replaces five
+    numpy calls and an ``errstate`` context. A zero offset (a level whose out-of-plane thrusters are
+    dead) gives 1 / 0 = inf, as numpy's division does (``error_model="numpy"``: no exception)."""
+    n, planes, m = prefix.shape[0], offsets.shape[0], weights.shape[0]
+    out = np.empty(n + 2 * planes + m)
+    out[:n] = prefix
+    for side in range(2):
+        for p in range(planes):
+            out[n + side * planes + p] = 1.0 / offsets[p, side]
+    out[n + 2 * planes :] = weights
+    return out
 
 
 @_inline
