@@ -125,7 +125,7 @@ def _agreement_with_lp(name: str, scenarios: int, per_scenario: int) -> tuple[in
     return cases, attained
 
 
-@pytest.mark.slow  # 2000 cases per layout, ~10 min on 2 cores; CI runs the 48-case form below, the fuzz
+@pytest.mark.slow  # 2000 cases per layout, minutes each on 2 cores; CI runs the 48-case form below, the fuzz
 @pytest.mark.parametrize("name", sorted(LAYOUTS))  # profile (benchmarks.fuzz) 1e5 cases of every path
 def test_map_agrees_with_independent_lp_on_random_faults_bounds_and_demands(name):
     cases, attained = _agreement_with_lp(name, 50, 40)
