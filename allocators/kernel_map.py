@@ -202,13 +202,18 @@ def weighted_map(
 
 
 def table_rows(
-    effectiveness: np.ndarray, weights: np.ndarray, lower: np.ndarray, upper: np.ndarray
+    effectiveness: np.ndarray,
+    weights: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    alive: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Which rows of weights (N, m) the tables answer: those whose live thrusters keep every DOF."""
+    """Which rows of weights (N, m) the tables answer: those whose live thrusters keep every DOF.
+    ``alive``: the rows' live masks (N, m), if the caller has them."""
     structure = kernel.structure(effectiveness, lower, upper)
     if structure is None:
         return np.zeros(weights.shape[0], dtype=bool)
-    patterns, which = _patterns(live_thrusters(effectiveness, weights))
+    patterns, which = _patterns(live_thrusters(effectiveness, weights) if alive is None else alive)
     usable = np.array([bool(p.any()) and structure.valid(p) is not None for p in patterns], dtype=bool)
     return usable[which]
 
@@ -225,10 +230,16 @@ def _patterns(alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def rows_with_own_weights(
-    effectiveness: np.ndarray, weights: np.ndarray, lower: np.ndarray, upper: np.ndarray, demands: np.ndarray
+    effectiveness: np.ndarray,
+    weights: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    demands: np.ndarray,
+    alive: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(thrust (N, m), codes (N,) int8) for finite rows with weights (N, m) of their own, every row one
-    that :func:`table_rows` accepts; codes as :meth:`TableMap.solve_codes`.
+    that :func:`table_rows` accepts; codes as :meth:`TableMap.solve_codes`. ``alive``: the rows' live
+    masks (N, m), if the caller has them (as for :func:`table_rows`).
 
     Rows are grouped by their pattern of dead thrusters (one facet mask each); within a group every row's
     offsets are computed for the levels it visits.
@@ -236,7 +247,8 @@ def rows_with_own_weights(
     structure = kernel.structure(effectiveness, lower, upper)
     if structure is None:
         raise ValueError("the layout has no tables (beyond MAX_PLANES): plan per weight vector")
-    alive = live_thrusters(effectiveness, weights)
+    if alive is None:
+        alive = live_thrusters(effectiveness, weights)
     patterns, which = _patterns(alive)
     live = np.where(alive, weights, 0.0)
     rows, m = demands.shape[0], effectiveness.shape[1]

@@ -28,6 +28,7 @@ from allocators.base import Allocator, BatchSolution, Box, Plan, Solution, merge
 from allocators.errors import NonFiniteError, ShapeError
 from allocators.kernel_map import weighted_map
 from allocators.rank import Decomposition
+from allocators.rank import alive as live_thrusters
 from allocators.results import Allocation, AllocationBatch, Outcome, Rescue
 from allocators.validation import check_demand, check_weights
 
@@ -198,17 +199,19 @@ class Linf(Allocator):
         """Rows with their own weights: the tables answer every row whose live thrusters keep all DOFs
         (each row's offsets computed as it descends, each row checked in the same pass); the rest go to
         plans per distinct weight vector."""
-        tabled = kernel_map.table_rows(self.effectiveness, w, self.lower, self.upper)
+        alive = live_thrusters(self.effectiveness, w, self.column_norms)  # once, for both calls below
+        tabled = kernel_map.table_rows(self.effectiveness, w, self.lower, self.upper, alive)
         if not tabled.any():
             return super()._rows_with_own_weights(taus, w)
         lower, upper = self.lower, self.upper
         healthy = self._plans(np.ones(self.thrusters))  # full rank; only its bookkeeping is used
 
         def batch(rows: np.ndarray | slice) -> AllocationBatch:
-            own = w[rows]
+            own, own_alive = w[rows], alive[rows]
 
             def solve(block: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-                return kernel_map.rows_with_own_weights(self.effectiveness, own, lower, upper, block)
+                b = self.effectiveness
+                return kernel_map.rows_with_own_weights(b, own, lower, upper, block, own_alive)
 
             generic = super(Linf, self)._rows_with_own_weights
             return healthy._coded_batch(
