@@ -708,6 +708,11 @@ def _tree_rows(
 PARALLEL = True
 #: Rows per chunk handed to a thread (and the fewest rows worth a second thread).
 CHUNK_ROWS = 65_536
+#: The same for rows with weights of their own, which cost about 10x a row of a shared plan (each row's
+#: offsets are summed at every level it visits: 1.8 us against 0.16-0.6 us a row on the Heavy, one
+#: thread, measured with benchmarks.speed's batches). A choice: chunks of about equal work, so that
+#: N = 1e5 such rows are split over the threads as 1e6 shared rows are.
+OWN_WEIGHTS_CHUNK_ROWS = CHUNK_ROWS // 16
 _POOL: list[ThreadPoolExecutor] = []
 _POOL_LOCK = [threading.Lock()]
 
@@ -734,15 +739,17 @@ def _pool() -> ThreadPoolExecutor:
         return _POOL[0]
 
 
-def run_rows(kernel: Callable[..., int], arguments: tuple[Any, ...], rows: int) -> int:
+def run_rows(kernel: Callable[..., int], arguments: tuple[Any, ...], rows: int, chunk: int = 0) -> int:
     """``kernel(*arguments, first, end)`` over rows 0..rows-1 (either row kernel: :func:`_rows` or
-    :func:`_tree_rows`), in chunks of :data:`CHUNK_ROWS` over :func:`threads` threads when there are at
-    least two chunks; returns how many rows failed their check. Rows are independent and each is computed
-    by the same code into its own row of the outputs, so the answer does not depend on the threads."""
-    if threads() < 2 or rows < 2 * CHUNK_ROWS:
+    :func:`_tree_rows`), in chunks of ``chunk`` rows (default :data:`CHUNK_ROWS`) over :func:`threads`
+    threads when there are at least two chunks; returns how many rows failed their check. Rows are
+    independent and each is computed by the same code into its own row of the outputs, so the answer does
+    not depend on the threads."""
+    chunk = chunk or CHUNK_ROWS
+    if threads() < 2 or rows < 2 * chunk:
         return int(kernel(*arguments, 0, rows))
-    starts = range(0, rows, CHUNK_ROWS)
-    futures = [_pool().submit(kernel, *arguments, a, min(a + CHUNK_ROWS, rows)) for a in starts]
+    starts = range(0, rows, chunk)
+    futures = [_pool().submit(kernel, *arguments, a, min(a + chunk, rows)) for a in starts]
     return sum(int(future.result()) for future in futures)
 
 
@@ -817,7 +824,8 @@ class Compiled:
         w = np.ascontiguousarray(weights, dtype=float).reshape(-1, self.thrusters)
         x = np.ascontiguousarray(demands, dtype=float)
         arguments = (self.ints, self.floats, plan, w, use_offsets, x, out, optimum, codes)
-        return out, optimum, codes, run_rows(_rows, arguments, rows)
+        chunk = OWN_WEIGHTS_CHUNK_ROWS if w.shape[0] > 1 else CHUNK_ROWS
+        return out, optimum, codes, run_rows(_rows, arguments, rows, chunk)
 
     def tree(self, plan: np.ndarray) -> Tree | None:
         """The plan's composed tree (``plan`` with offsets and weights), or None where it does not

@@ -483,7 +483,7 @@ def test_a_batch_row_that_fails_the_check_is_answered_by_the_net_and_the_rest_ar
 def test_batches_spread_over_threads_equal_the_single_thread_kernel(name, monkeypatch):
     """With more than one thread, batches of at least two chunks are spread over them (the tree kernel on
     odin, generic-6x8 and the Heavy, the walking tables kernel on random-6x12): the same rows as the
-    one-thread tables kernel, per-row weights too."""
+    one-thread tables kernel; rows with their own weights too, in their own (smaller) chunks."""
     monkeypatch.setattr(kernel_numba, "CHUNK_ROWS", 1000)
     b = LAYOUTS[name]
     weights, lower, upper = _case(b, 3)
@@ -504,7 +504,10 @@ def test_batches_spread_over_threads_equal_the_single_thread_kernel(name, monkey
     np.testing.assert_allclose(spread.thrust, one, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(spread.outcome, np.where(optimum > 1.0, 4, 0))
     per_row = rng.uniform(0.3, 1.0, size=(rows, b.shape[1]))
+    monkeypatch.setattr(kernel_numba, "OWN_WEIGHTS_CHUNK_ROWS", 700)
+    calls.clear()
     many = linf.allocate_many(demands, per_row)
+    assert len(calls) == 8 and calls[-1] == rows  # ceil(5017 / 700) chunks of rows with their own weights
     for row in range(0, rows, 1009):
         np.testing.assert_allclose(
             many.thrust[row], linf.prepare(per_row[row]).thrust(demands[row]), atol=1e-12
