@@ -818,6 +818,12 @@ def _reproduce_arguments(parser: argparse.ArgumentParser) -> None:
         "DIR/campaign-heavy/runs; with --quick its 36-run smoke test)",
     )
     parser.add_argument(
+        "--estimation",
+        action="store_true",
+        help="also issue 18's estimation study (5 cases x 5 configs x 5 seeds in the lab tank, 125 runs; "
+        "resumed from DIR/estimation/runs; with --quick its 4-run smoke test)",
+    )
+    parser.add_argument(
         "--no-plots",
         dest="plots",
         action="store_false",
@@ -844,6 +850,7 @@ def reproduce(args: argparse.Namespace) -> int:
         case_patterns=QUICK_CASES if args.quick else None,
         progress=True,
         campaign=args.campaign,
+        estimation=args.estimation,
         draw=args.plots,
     )
     for path in result.files:

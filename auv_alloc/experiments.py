@@ -47,7 +47,7 @@ from allocators.registry import allocator_class
 from auv_alloc import claims, tables
 from auv_alloc.runs import RunSpec, simulate_runs, slug
 from benchmarks import campaign as campaigns
-from benchmarks import runner, summary
+from benchmarks import estimation_study, runner, summary
 from benchmarks.cases import build_cases
 from benchmarks.files import write_benchmark
 from benchmarks.markdown import cell_text, markdown_table, with_units
@@ -890,6 +890,74 @@ def reproduce_campaign(
     return CampaignSection(out, done.results, tuple(files), done.computed, done.reused, done.seconds)
 
 
+# -- issue 18's estimation study -----------------------------------------------------------------------
+
+#: Where :func:`reproduce` puts the estimation study, under its output directory.
+ESTIMATION_DIRECTORY = "estimation"
+#: The study's seeds (seed 0 tuned the excitation: :data:`benchmarks.campaign.EXCITATION`).
+ESTIMATION_SEEDS = (1, 2, 3, 4, 5)
+
+
+@dataclass(frozen=True)
+class EstimationSection:
+    """What :func:`reproduce_estimation` wrote, how many runs it computed and reused, and how long."""
+
+    directory: Path
+    results: pd.DataFrame
+    files: tuple[Path, ...]
+    computed: int
+    reused: int
+    seconds: float
+
+    def markdown(self, root: Path) -> str:
+        """The study's part of ``index.md``: its table, links relative to ``root``."""
+        links = ", ".join(
+            f"[{p.relative_to(root).as_posix()}]({p.relative_to(root).as_posix()})" for p in self.files
+        )
+        return "\n".join(
+            [
+                "## Telling the thrusters apart: the estimation study (issue 18, beyond the paper)",
+                "",
+                f"{len(self.results)} runs ({self.computed} computed, {self.reused} reused from "
+                f"{(self.directory / 'runs').relative_to(root).as_posix()}) in {self.seconds:.0f} s. "
+                + estimation_study.markdown(self.results),
+                f"Data: {links}",
+                "",
+            ]
+        )
+
+
+def reproduce_estimation(
+    directory: str | Path,
+    *,
+    jobs: int | None = None,
+    quick: bool = False,
+    progress: bool = False,
+    draw: bool = True,
+) -> EstimationSection:
+    """Issue 18's study in ``directory`` (``runs/`` resumed): :func:`benchmarks.estimation_study.grid` over
+    :data:`ESTIMATION_SEEDS` in the lab tank behind ``linf``, or with ``quick`` its smoke test (Odin's
+    circle and the Heavy's helix, 3 s, seed 1, with and without excitation); ``results.csv``,
+    ``summary.csv``, ``excitation_cost.csv``, ``summary.md`` and (``draw``) the weights against the truth
+    over time of one run per vehicle."""
+    out = Path(directory)
+    if quick:
+        runs = estimation_study.grid(
+            (1,), cases=("circle", "helix"), configs=("estimated", "identified+exc"), duration=3.0
+        )
+    else:
+        runs = estimation_study.grid(ESTIMATION_SEEDS)
+    done = campaigns.run_campaign(runs, out, jobs=jobs, progress=progress)
+    files = estimation_study.write(done.results, out)
+    if draw:
+        duration = 3.0 if quick else 30.5
+        files += [
+            estimation_study.figure(case, out / f"weights_{case}.png", duration=duration)
+            for case in ("circle", "helix")
+        ]
+    return EstimationSection(out, done.results, tuple(files), done.computed, done.reused, done.seconds)
+
+
 # -- everything -----------------------------------------------------------------------------------------
 
 
@@ -910,6 +978,7 @@ def reproduce(
     allocator_names: Sequence[str] | None = None,
     progress: bool = False,
     campaign: bool = False,
+    estimation: bool = False,
     draw: bool = True,
 ) -> Reproduction:
     """Tables 1-2, Figs. 9-15 with metrics, the allocator benchmark, the BlueROV2 Heavy study
@@ -921,7 +990,9 @@ def reproduce(
     allocator); ``jobs`` worker processes (default: all cores) run the closed-loop runs and the benchmark.
     ``progress`` shows progress bars on stderr (closed-loop runs, then benchmark cases). ``campaign``
     adds the Heavy's campaign (:func:`reproduce_campaign`, in :data:`CAMPAIGN_DIRECTORY`; its smoke test
-    when ``duration`` is given), resumable, and its section of ``index.md``. ``draw=False`` writes every
+    when ``duration`` is given), resumable, and its section of ``index.md``; ``estimation`` issue 18's
+    study (:func:`reproduce_estimation`, in :data:`ESTIMATION_DIRECTORY`; its smoke test when ``duration``
+    is given) and its section. ``draw=False`` writes every
     file but the figures (no PNG, and matplotlib is not imported: ``auv-alloc reproduce --no-plots``).
     """
     start = time.perf_counter()
@@ -964,6 +1035,14 @@ def reproduce(
         else None
     )
     files += grid.files if grid is not None else ()
+    study = (
+        reproduce_estimation(
+            out / ESTIMATION_DIRECTORY, jobs=jobs, quick=duration is not None, progress=progress, draw=draw
+        )
+        if estimation
+        else None
+    )
+    files += study.files if study is not None else ()
     runs_note = "the paper's durations" if duration is None else f"every run shortened to {duration:g} s"
     drawn = "" if draw else "; no figures (--no-plots)"
     note = (
@@ -973,5 +1052,6 @@ def reproduce(
     index = out / "index.md"
     ranges = claims.claims_markdown(swept.results)
     paper = index_markdown(frame, runs, sweep.results, files, out, note, ranges)
-    index.write_text(paper + heavy.markdown(out) + (grid.markdown(out) if grid is not None else ""))
+    sections = [heavy.markdown(out), *(s.markdown(out) for s in (grid, study) if s is not None)]
+    index.write_text(paper + "".join(sections))
     return Reproduction((*files, index), time.perf_counter() - start)

@@ -43,10 +43,12 @@ import pandas as pd
 from tqdm import tqdm
 
 from allocators import registry
+from allocators.excitation import Excitation, MultiSine
 from benchmarks import atomic
 from benchmarks.runner import CorruptResultError, ResumeWarning, completed
 from closedloop import conditions as presets
 from closedloop import metrics, scenarios, simulate
+from closedloop.fault_knowledge import detection_thresholds
 from closedloop.schema import Columns
 from plant.parameters import OdinParameters
 
@@ -57,8 +59,23 @@ WINDOW = 20.0
 THRUSTS: tuple[float, ...] = (40.0, 60.0, 70.0, 80.0, 100.0, 150.0, 200.0, 400.0)
 #: The allocator of the runs without fault accommodation: the paper's pseudo-inverse on healthy weights.
 BLIND_ALLOCATOR = "pinv"
-#: A thruster counts as faulty (for detection delays) when its true weight falls to this or below.
-FAULTY_WEIGHT = 0.7
+#: The detector's thresholds on the loss 1 - w (``estimation.FaultEstimatorSettings``): a thruster counts
+#: as faulty (for detection delays) when its true loss rises to the first (its weight falls to
+#: :data:`FAULTY_WEIGHT` or below); a detection of a thruster whose true loss is below the second is a
+#: false alarm.
+DETECT_LOSS, CLEAR_LOSS = detection_thresholds()
+FAULTY_WEIGHT = 1.0 - DETECT_LOSS
+#: The null-space excitation of a run with ``excitation=True``, per vehicle: 0.3 of the range at most,
+#: multi-sines of 0.1-0.7 Hz (:mod:`allocators.excitation`). A choice, tuned on seed 0 of Odin's circle and
+#: of the Heavy's helix in the lab tank (issue 18's study, :mod:`benchmarks.estimation_study`, which
+#: reports the other seeds).
+EXCITATION: dict[str, Excitation] = {
+    "odin": Excitation(amplitude=0.3, spectrum=MultiSine((0.3, 0.47, 0.71))),
+    "bluerov2-heavy": Excitation(amplitude=0.3, spectrum=MultiSine((0.1, 0.17, 0.29, 0.41))),
+}
+#: Tracking error from this time on [s] for ``rms_error_after_5s`` (the start-up transient from an
+#: offset start left out).
+SETTLE = 5.0
 #: The metrics every run file carries (``closedloop.metrics`` keys first).
 METRICS: tuple[str, ...] = (
     "rms_position_error",
@@ -74,6 +91,12 @@ METRICS: tuple[str, ...] = (
     "missed_faults",
     "false_alarms",
     "weight_error",
+    "weight_error_first_phase",
+    "weight_error_settled",
+    "weight_error_end",
+    "rms_error_after_5s",
+    "peak_utilisation",
+    "excitation_level",
     "max_roll_error",
     "max_pitch_error",
     "at_bound_fraction",
@@ -110,16 +133,26 @@ class CampaignRun:
     fault_knowledge: str
     dt: float = 0.01
     duration: float | None = None
+    #: The vehicle's :data:`EXCITATION` added to every allocation (issue 18), or none.
+    excitation: bool = False
 
     @property
     def key(self) -> str:
-        """A file-safe name that changes with any field."""
-        digest = hashlib.sha1(repr(asdict(self)).encode()).hexdigest()[:10]
+        """A file-safe name that changes with any field (a field added later, at its default, leaves the
+        names of the runs stored before it unchanged: :data:`LATER_FIELDS`)."""
+        identity = {k: v for k, v in asdict(self).items() if LATER_FIELDS.get(k, _NONE) != v}
+        digest = hashlib.sha1(repr(identity).encode()).hexdigest()[:10]
         thrust = "own" if self.max_thrust is None else f"{self.max_thrust:g}"
         return (
             f"{self.scenario}--{self.conditions}--{self.fault_knowledge}--{self.allocator}"
             f"--T{thrust}--s{self.seed}--{digest}"
         )
+
+
+_NONE = object()
+#: Fields added to :class:`CampaignRun` after campaigns were first stored, with their defaults: a record
+#: without one is the record of a run with the default (so stored campaigns resume).
+LATER_FIELDS: dict[str, object] = {"excitation": False}
 
 
 def grid(
@@ -212,11 +245,77 @@ def quick_grid() -> list[CampaignRun]:
 
 
 def _fault_onsets(true_weights: np.ndarray, times: np.ndarray) -> list[tuple[int, float]]:
-    """(thruster index, time) at which each thruster's true weight falls to FAULTY_WEIGHT or below."""
+    """(thruster index, time) at which each thruster's true weight falls to FAULTY_WEIGHT or below (at
+    t = 0 too), in time order."""
     faulty = true_weights <= FAULTY_WEIGHT
     before = np.vstack([np.zeros((1, faulty.shape[1]), dtype=bool), faulty[:-1]])
     rows, thrusters = np.nonzero(faulty & ~before)
     return [(int(i), float(times[k])) for k, i in zip(rows, thrusters, strict=True)]
+
+
+def onset_delays(run: pd.DataFrame) -> list[dict[str, Any]]:
+    """Per true fault onset (:func:`_fault_onsets`), in time order: ``thruster`` (1-based), ``onset`` [s]
+    and ``delay`` [s] to the first detection of that thruster while the fault lasts, ``None`` if it was
+    never detected then (missed). Empty for a run without estimated weights."""
+    if "w_hat_1" not in run.columns:
+        return []
+    t = run["t"].to_numpy()
+    true = run[list(Columns.of(run).per_thruster("weight"))].to_numpy()
+    detections = run.attrs.get("detections", [])
+    found = []
+    for thruster, onset in _fault_onsets(true, t):
+        lasting = t[(t >= onset) & (true[:, thruster] <= FAULTY_WEIGHT)]
+        end = float(lasting[-1]) if lasting.size else onset
+        hits = [d["time"] for d in detections if d["thruster"] == thruster + 1 and onset <= d["time"] <= end]
+        found.append({"thruster": thruster + 1, "onset": onset, "delay": min(hits) - onset if hits else None})
+    return found
+
+
+def _weight_error_at(t: np.ndarray, error: np.ndarray, time: float) -> float:
+    """max_i |w_hat_i - w_i| at the first step at or after ``time`` (NaN after the run's end)."""
+    if not time <= t[-1] + 1e-9:
+        return math.nan
+    return float(error[min(int(np.searchsorted(t, time - 1e-9)), t.size - 1)])
+
+
+def estimation_figures(run: pd.DataFrame) -> dict[str, float]:
+    """The fault estimator's numbers of a run with estimated weights (issue 18), NaN without them.
+
+    ``weight_error_first_phase``: max_i |w_hat_i - w_i| at the last step before the true weights first
+    change (the end of the first fault phase); ``weight_error_settled``: the same 10 s after their last
+    change; ``weight_error_end``: at the last step; ``false_alarms``: detections of a thruster whose true
+    loss was below :data:`CLEAR_LOSS` then; ``detection_delay`` and ``missed_faults``: the mean delay
+    over the detected onsets of :func:`onset_delays` and how many were missed.
+    """
+    numbers = dict.fromkeys(
+        ("weight_error_first_phase", "weight_error_settled", "weight_error_end"), math.nan
+    )
+    numbers.update(detection_delay=math.nan, missed_faults=math.nan, false_alarms=math.nan)
+    if "w_hat_1" not in run.columns:
+        return numbers
+    schema = Columns.of(run)
+    t = run["t"].to_numpy()
+    true = run[list(schema.per_thruster("weight"))].to_numpy()
+    error = np.max(np.abs(run[list(schema.per_thruster("w_hat"))].to_numpy() - true), axis=1)
+    changes = np.flatnonzero(np.any(np.diff(true, axis=0) != 0.0, axis=1))
+    if changes.size:
+        numbers["weight_error_first_phase"] = float(error[changes[0]])
+    last_change = float(t[changes[-1] + 1]) if changes.size else 0.0
+    numbers["weight_error_settled"] = _weight_error_at(t, error, last_change + 10.0)
+    numbers["weight_error_end"] = float(error[-1])
+    delays = [onset["delay"] for onset in onset_delays(run)]
+    detections = run.attrs.get("detections", [])
+    index = np.clip(np.searchsorted(t, [d["time"] for d in detections]), 0, t.size - 1)
+    false = sum(
+        1 for d, k in zip(detections, index, strict=True) if 1.0 - true[k, d["thruster"] - 1] < CLEAR_LOSS
+    )
+    found = [d for d in delays if d is not None]
+    numbers.update(
+        detection_delay=float(np.mean(found)) if found else math.nan,
+        missed_faults=float(len(delays) - len(found)),
+        false_alarms=float(false),
+    )
+    return numbers
 
 
 def run_figures(run: pd.DataFrame, window: float = WINDOW) -> dict[str, float]:
@@ -228,11 +327,11 @@ def run_figures(run: pd.DataFrame, window: float = WINDOW) -> dict[str, float]:
     (Sec. 5.1's "perfect tracking after the first 5 s" and its fault change at 10 s), and
     ``rms_error_after_10s``, the RMS of e_pos over t > 10 s: on a 60 s run the final window starts at
     40 s, long after the faults' first transients, which is where a blind allocator pays.
-    Faults, ``"estimated"`` runs only: ``detection_delay`` [s], the mean over the true fault onsets
-    (a weight falling to :data:`FAULTY_WEIGHT` or below) of the time to the first detection of that
-    thruster; ``missed_faults``, onsets never detected while the fault lasted; ``false_alarms``,
-    detections of a thruster whose true weight was 1 then; ``weight_error``, mean over the window of
-    max_i |w_hat_i - w_i|.
+    ``rms_error_after_5s``, the same over t >= :data:`SETTLE`; ``peak_utilisation``, the largest
+    thrust over its bound (T / upper or T / lower, every thruster and step); ``excitation_level``, the mean
+    share of the null-space excitation applied (0 without).
+    Faults, runs with estimated weights only: :func:`estimation_figures`, and ``weight_error``, the
+    mean over the window of max_i |w_hat_i - w_i|.
     """
     found = metrics(run, window=window)
     numbers = {key: found[key] for key in METRICS if key in found}
@@ -241,33 +340,30 @@ def run_figures(run: pd.DataFrame, window: float = WINDOW) -> dict[str, float]:
     numbers["max_error_5_to_10s"] = float(error[between].max()) if between.any() else math.nan
     numbers["max_error_after_10s"] = float(error[after].max()) if after.any() else math.nan
     numbers["rms_error_after_10s"] = float(np.sqrt(np.mean(error[after] ** 2))) if after.any() else math.nan
-    numbers.update(detection_delay=math.nan, missed_faults=math.nan, false_alarms=math.nan)
+    settled = t >= SETTLE
+    numbers["rms_error_after_5s"] = (
+        float(np.sqrt(np.mean(error[settled] ** 2))) if settled.any() else math.nan
+    )
+    schema = Columns.of(run)
+    numbers["peak_utilisation"] = _peak_utilisation(run[list(schema.per_thruster("thrust"))].to_numpy(), run)
+    numbers["excitation_level"] = float(run["excitation"].mean()) if "excitation" in run.columns else 0.0
+    numbers.update(estimation_figures(run))
     numbers["weight_error"] = math.nan
     if "w_hat_1" not in run.columns:
         return numbers
-    schema = Columns.of(run)
     true = run[list(schema.per_thruster("weight"))].to_numpy()
     estimate = run[list(schema.per_thruster("w_hat"))].to_numpy()
-    detections = run.attrs.get("detections", [])
-    delays, missed = [], 0
-    for thruster, onset in _fault_onsets(true, t):
-        lasting = t[(t >= onset) & (true[:, thruster] <= FAULTY_WEIGHT)]
-        end = float(lasting[-1]) if lasting.size else onset
-        hits = [d["time"] for d in detections if d["thruster"] == thruster + 1 and onset <= d["time"] <= end]
-        if hits:
-            delays.append(min(hits) - onset)
-        else:
-            missed += 1
-    index = np.clip(np.searchsorted(t, [d["time"] for d in detections]), 0, t.size - 1)
-    false = sum(1 for d, k in zip(detections, index, strict=True) if true[k, d["thruster"] - 1] == 1.0)
     inside = t >= t[-1] + float(run.attrs["dt"]) - window - 1e-9
-    numbers.update(
-        detection_delay=float(np.mean(delays)) if delays else math.nan,
-        missed_faults=float(missed),
-        false_alarms=float(false),
-        weight_error=float(np.mean(np.max(np.abs(estimate - true)[inside], axis=1))),
-    )
+    numbers["weight_error"] = float(np.mean(np.max(np.abs(estimate - true)[inside], axis=1)))
     return numbers
+
+
+def _peak_utilisation(thrust: np.ndarray, run: pd.DataFrame) -> float:
+    """max over steps and thrusters of T / upper (T >= 0) or T / lower; NaN without ``attrs["bounds"]``."""
+    if "bounds" not in run.attrs:
+        return math.nan
+    lower, upper = (np.asarray(b, dtype=float) for b in run.attrs["bounds"])
+    return float(np.max(np.where(thrust >= 0.0, thrust / upper, thrust / lower), initial=0.0))
 
 
 def execute(run: CampaignRun) -> dict[str, Any]:
@@ -283,6 +379,7 @@ def execute(run: CampaignRun) -> dict[str, Any]:
         seed=run.seed,
         conditions=run.conditions,
         fault_knowledge=run.fault_knowledge,
+        excitation=EXCITATION[scenarios.get(run.scenario).vehicle] if run.excitation else None,
     )
     figures = run_figures(frame)
     figures["wall_time"] = time.perf_counter() - start
@@ -293,6 +390,7 @@ def execute(run: CampaignRun) -> dict[str, Any]:
         "run_duration": duration,
         **figures,
         "detections": frame.attrs.get("detections", []),
+        "onsets": onset_delays(frame),
     }
 
 
@@ -315,9 +413,7 @@ def read_record(path: Path, run: CampaignRun) -> dict[str, Any]:
     if not isinstance(record, dict):
         raise CorruptResultError(f"{path} is not a run record (a JSON {type(record).__name__})")
     identity = asdict(run)
-    if any(key not in record for key in identity) or any(
-        record[key] != value for key, value in identity.items()
-    ):
+    if any(record.get(key, LATER_FIELDS.get(key, _NONE)) != value for key, value in identity.items()):
         raise CorruptResultError(f"{path} does not hold the record of run {run.key}")
     return record
 

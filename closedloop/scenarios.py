@@ -162,6 +162,15 @@ SINUSOID = Scenario(
     faults=PAPER_FAULTS,
     description="Sec. 5.2, Figs. 12-14: sinusoid, heading along the path, Sec. 5 faults (the last persists)",
 )
+STRAIGHT = Scenario(
+    "straight",
+    Sinusoid(speed=0.3, amplitude=0.0),
+    initial=(0.0, 0.0, 0.0),
+    duration=30.0,
+    faults=PAPER_FAULTS,
+    description="a steady straight run at 0.3 m/s, heading 0, under the Sec. 5 faults: nearly constant thrust"
+    " (issue 18's steady manoeuvre, where the motion alone does not tell the thrusters apart)",
+)
 COMPARISON = Scenario(
     "comparison",
     Circle(),
@@ -208,7 +217,7 @@ HELIX_FAST = Scenario(
 )
 
 SCENARIOS: dict[str, Scenario] = {
-    **{s.name: s for own in (CIRCLE, SINUSOID) for s in (own, own.healthy())},
+    **{s.name: s for own in (CIRCLE, SINUSOID, STRAIGHT) for s in (own, own.healthy())},
     COMPARISON.name: COMPARISON,
     **{s.name: s for own in (HELIX, LAWNMOWER, STATION_KEEPING, HELIX_FAST) for s in (own, own.healthy())},
 }

@@ -71,6 +71,8 @@ def test_scenarios_start_from_the_papers_postures():
         "circle-healthy",
         "sinusoid",
         "sinusoid-healthy",
+        "straight",
+        "straight-healthy",
         "comparison",
     ]
     with pytest.raises(KeyError, match="valid names"):

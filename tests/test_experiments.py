@@ -227,6 +227,20 @@ def test_the_campaign_step_writes_its_summary_and_resumes_instead_of_rerunning(t
     assert "campaign-heavy/summary.md" in text
 
 
+def test_the_estimation_step_writes_the_study_s_table_and_figures_and_resumes(tmp_path):
+    """--estimation --quick: Odin's circle and the Heavy's helix, estimated and identified+exc, 3 s."""
+    first = experiments.reproduce_estimation(tmp_path / "estimation", jobs=1, quick=True)
+    assert (first.computed, first.reused, len(first.results)) == (4, 0, 4)
+    assert all(path.exists() for path in first.files)
+    assert {p.name for p in first.files} >= {"summary.md", "weights_circle.png", "weights_helix.png"}
+    again = experiments.reproduce_estimation(tmp_path / "estimation", jobs=1, quick=True, draw=False)
+    assert (again.computed, again.reused) == (0, 4)
+    text = again.markdown(tmp_path)
+    rows = [line for line in text.splitlines() if line.startswith("| odin") or line.startswith("| bluerov2")]
+    assert text.startswith("## Telling the thrusters apart") and len(rows) == 4
+    assert "estimation/summary.md" in text and "RMS position from 5 s on" in text
+
+
 def test_the_rate_box_sentence_says_leaves_when_the_error_did_not_change_at_three_digits():
     def row(allocator, knowledge, box, position):
         return {"scenario": "helix", "allocator": allocator, "fault_knowledge": knowledge, "rate_box": box,

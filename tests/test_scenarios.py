@@ -13,7 +13,15 @@ from closedloop.trajectories import Circle, Hold
 from plant.t200 import T200_16V
 from plant.vehicles import bluerov2_heavy
 
-ODIN = ["circle", "circle-healthy", "sinusoid", "sinusoid-healthy", "comparison"]
+ODIN = [
+    "circle",
+    "circle-healthy",
+    "sinusoid",
+    "sinusoid-healthy",
+    "straight",
+    "straight-healthy",
+    "comparison",
+]
 EVERY = [
     *ODIN,
     "helix",
