@@ -4,7 +4,8 @@ A campaign is a grid of :class:`CampaignRun` s, conditions (``closedloop.conditi
 x T_m (``OdinParameters.max_thrust``, the thrust scale of Eq. 11) x allocators x fault knowledge
 (``"true"``, ``"estimated"``; and per (conditions, seed, T_m) one run without fault accommodation,
 ``"none"``, through :data:`BLIND_ALLOCATOR`, the paper's baseline). The ideal conditions are
-deterministic, so they get one seed; every other preset gets ``seeds`` seeds (sensor noise, current).
+deterministic, so they get one seed (but a seeded allocator, ``hybrid``, keeps its seeds: its QPSO draws
+random numbers); every other preset gets ``seeds`` seeds (sensor noise, current).
 
 Each run is :func:`closedloop.simulate` on Odin's ``scenario`` and is reduced, in its worker, to one
 JSON file ``runs/<key>.json`` (its SHA-256 beside it in ``<key>.json.sha256``) with its identity and
@@ -166,7 +167,11 @@ def grid(
     dt: float = 0.01,
     duration: float | None = None,
 ) -> list[CampaignRun]:
-    """The runs of a campaign (module docstring): one ``"none"`` run per cell beside the accommodated ones."""
+    """The runs of a campaign (module docstring): one ``"none"`` run per cell beside the accommodated ones.
+
+    Under an ideal preset (no noise, no current) a seed drives only a seeded allocator's own random numbers
+    (``hybrid``'s QPSO): those keep every seed there, the others run seed 0 alone (as :func:`heavy_grid`).
+    """
     scenarios.get(scenario)
     for name in conditions:
         presets.get(name)
@@ -176,14 +181,17 @@ def grid(
         raise ValueError(f"'none' runs are added by the grid, through {BLIND_ALLOCATOR}; leave it out")
     runs = []
     for name in conditions:
-        for seed in range(1 if presets.get(name).ideal else seeds):
+        ideal = presets.get(name).ideal
+        for seed in range(seeds):
             for thrust in thrusts:
                 cell = (scenario, name, seed, float(thrust))
-                runs.append(CampaignRun(*cell, BLIND_ALLOCATOR, "none", dt, duration))
+                if seed == 0 or not ideal:
+                    runs.append(CampaignRun(*cell, BLIND_ALLOCATOR, "none", dt, duration))
                 runs += [
                     CampaignRun(*cell, allocator, known, dt, duration)
                     for allocator in allocators
                     for known in knowledge
+                    if seed == 0 or not ideal or _seeded(allocator)
                 ]
     return runs
 

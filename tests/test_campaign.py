@@ -24,6 +24,16 @@ def test_the_grid_adds_one_blind_run_per_cell_and_ideal_gets_one_seed():
     assert {run.allocator for run in blind} == {campaign.BLIND_ALLOCATOR} and len(blind) == 8
     assert {run.seed for run in runs if run.conditions == "ideal"} == {0}
     assert len(campaign.default_grid()) == 144 and len(campaign.quick_grid()) == 18
+    # under ideal conditions only the seeded allocator (hybrid's QPSO) keeps its seeds
+    seeded = campaign.grid(conditions=("ideal",), seeds=3, thrusts=(80.0,), allocators=("linf", "hybrid"))
+    seeds = {(r.allocator, r.fault_knowledge): [] for r in seeded}
+    for r in seeded:
+        seeds[r.allocator, r.fault_knowledge].append(r.seed)
+    assert seeds == {
+        ("pinv", "none"): [0],
+        **{("linf", k): [0] for k in ("true", "estimated")},
+        **{("hybrid", k): [0, 1, 2] for k in ("true", "estimated")},
+    }
     with pytest.raises(ValueError, match="'none' runs are added"):
         campaign.grid(knowledge=("none",))
     with pytest.raises(KeyError, match="valid presets"):
