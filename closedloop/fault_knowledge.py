@@ -20,7 +20,10 @@
   it reports the ratios of the RLS's parameters within each null-space group of thrusters
   (:func:`null_space_groups`, :func:`normalised`); and detection needs
   the residual to point along the thruster's own column, and no alarm is raised in the start-up
-  transient (:mod:`estimation.isolation`). ``"estimated"`` is left exactly as it was.
+  transient (:mod:`estimation.isolation`); a detection that the thruster's column explains restarts
+  the RLS (:class:`Identifier`: that thruster's information cleared, the others' parameters set back
+  to their values from before its fault).
+  ``"estimated"`` is left exactly as it was.
 
 What the estimator cannot tell apart, measured (``tests/test_conditions.py``): it knows the vehicle only
 through the controller's model, so an unmodelled force reads as a thruster fault. With the lab tank's
@@ -162,7 +165,45 @@ class FaultKnowledge:
 
 class Identifier:
     """``"identified"``'s estimator (module docstring): the RLS of ``estimation.faults`` on the replayed
-    motors' thrust, with the isolating detector of ``estimation.isolation``."""
+    motors' thrust, with the isolating detector of ``estimation.isolation``, restarted on a detection.
+
+    **Restart on a detection.** When one thruster dies, the RLS explains the new residual with every
+    thruster whose regressor column is alike: on the Heavy the four verticals hold equal thrust, and all
+    four parameters fall to 0.4-0.55 within a second of thruster 5's death, although three are healthy
+    (the README's issue-18 section). Forgetting alone brings them back only over several memories, and
+    at station keeping nothing brings back a common factor on a null-space group (:func:`null_space_groups`).
+    Once the isolating detector has named the faulty thruster i, which column changed is known, so the
+    RLS is restarted (:meth:`estimation.ThrusterFaultEstimator.restart`): i's information is cleared, so
+    its parameter re-adapts at once, and every other parameter goes back to its value at the last step
+    at which w_hat_i still read healthy by the detector's own hysteresis (loss 1 - w_hat_i below
+    ``clear_loss``), before the drag began. Only steps from the end of the detector's start-up
+    (``IsolationSettings.warmup``) count: before it the estimate is the start-up transient, no
+    pre-fault estimate, so a thruster not read healthy since then (dead from the start) restarts with
+    the others' parameters as they are.
+
+    The restart needs evidence that column i alone explains the change: more than 1 / k' of the recent
+    innovation energy (:meth:`estimation.isolation.IsolatingDetector.explained_share`; k' the DOFs the
+    thrusters reach), the share one column gets on average from a persistent residual of random
+    direction, such as an unmodelled force (a choice of level). Measured on the tuning seed 0 (lab tank,
+    ``identified`` with excitation): the Heavy's false alarms had 0.05-0.11, its true detections
+    0.42-0.60 (k' = 6); most of Odin's detections had less than 1 / 3, three of its weights changing at
+    once at 10 s. A detection below the level stays an alarm but does not restart the RLS: clearing a
+    healthy thruster's information, or rolling the others back over a change of several thrusters, made
+    the estimate worse (on Odin it set off further false alarms). The restart is RLS covariance
+    resetting on a detected change (Goodwin & Sin 1984, *Adaptive Filtering, Prediction and Control*;
+    Gustafsson 2000, *Adaptive Filtering and Change Detection*), confined to the isolated parameter.
+
+    Parameters
+    ----------
+    rhs, effectiveness, scale, dt
+        As :class:`FaultKnowledge`.
+    thrusters : ThrusterModel or None
+        The thrusters' identified response replayed on the commands (None: the commands themselves).
+    bounds : (lower, upper) or None
+        The thrust bounds of that replay.
+    restart : bool
+        Restart the RLS on each detection (above); False keeps the plain RLS.
+    """
 
     def __init__(
         self,
@@ -172,22 +213,31 @@ class Identifier:
         dt: float,
         thrusters: ThrusterModel | None,
         bounds: tuple[np.ndarray, np.ndarray] | None,
+        restart: bool = True,
     ) -> None:
         from estimation import FaultEstimatorSettings, ThrusterFaultEstimator
         from estimation.isolation import IsolatingDetector, IsolationSettings
 
         settings = FaultEstimatorSettings(dt=dt, min_excitation=IDENTIFIED_MIN_EXCITATION)
+        isolation = IsolationSettings()
         self._rls = ThrusterFaultEstimator(rhs, effectiveness, scale, settings)
         m = effectiveness.shape[1]
-        self._detector = IsolatingDetector(m, settings, IsolationSettings())
+        self._detector = IsolatingDetector(m, settings, isolation)
         self._groups = null_space_groups(effectiveness)
         self._thrusters = thrusters
         self._bounds = bounds
         self._motors = np.zeros(m)
         self._dt = dt
+        self._restart = restart
+        self._warmup = isolation.warmup
+        self._healthy = 1.0 - settings.clear_loss
+        # per thruster i: theta at the last step after the warm-up at which w_hat_i read healthy, and when
+        self._before = np.ones((m, m))
+        self._before_time = np.full(m, -np.inf)
 
     def update(self, time: float, state: np.ndarray, thrust: np.ndarray) -> Any:
-        """One step: replay the motors, regress, test; the estimate with the detector's alarms."""
+        """One step: replay the motors, regress, test, restart on a new detection; the estimate with the
+        detector's alarms."""
         if self._thrusters is not None:
             low, high = self._bounds if self._bounds is not None else (None, None)
             self._motors = respond(thrust, self._motors, self._dt, self._thrusters, low, high)
@@ -197,10 +247,32 @@ class Identifier:
         estimate = self._rls.update(time, state, self._motors)
         weights = normalised(self._rls.parameters, self._groups)
         y, phi = self._rls.regression
+        known = len(self._detector.detections)
         alarms = self._detector.update(time, weights, estimate.confidence, y - phi @ prior, phi)
+        if self._restart:
+            share = self._detector.explained_share()
+            raised = [
+                d.thruster for d in self._detector.detections[known:] if share[d.thruster] > 1.0 / y.size
+            ]
+            if raised:
+                weights = self._restarted(raised)
+            elif time >= self._warmup:
+                healthy = weights >= self._healthy
+                self._before[healthy] = self._rls.parameters
+                self._before_time[healthy] = time
         return replace(
             estimate, weights=_read_only(weights), alarms=alarms, detections=self._detector.detections
         )
+
+    def _restarted(self, raised: list[int]) -> np.ndarray:
+        """Restart the RLS on the thrusters ``raised`` now (class docstring); the new weights. With several
+        at once, the others go back to the earliest of their last healthy steps (before every one's fault)."""
+        first = min(raised, key=lambda i: self._before_time[i])
+        if np.isfinite(self._before_time[first]):
+            self._rls.restart(raised, self._before[first])
+        else:  # one of them never read healthy after the warm-up: no pre-fault estimate to go back to
+            self._rls.restart(raised, self._rls.parameters)
+        return normalised(self._rls.parameters, self._groups)
 
 
 def normalised(parameters: np.ndarray, groups: Sequence[np.ndarray] | None = None) -> np.ndarray:

@@ -55,7 +55,7 @@ causes vanishes as w_hat converges instead of biasing w_hat towards healthy.
 from __future__ import annotations
 
 import importlib.util
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -265,6 +265,42 @@ class ThrusterFaultEstimator:
     def parameters(self) -> np.ndarray:
         """theta, the RLS's unclamped weights (w_hat is their clip to [0, 1])."""
         return _frozen(self._unclamped)
+
+    def restart(self, thrusters: Sequence[int], parameters: np.ndarray) -> None:
+        """Restart the RLS after a fault of ``thrusters`` (0-based columns of B) has been detected.
+
+        Each detected thruster's information is cleared: its row and column of Lambda are set to those of
+        the floor Delta (Lambda_ii = delta_i, no cross terms), as if nothing were known of w_i, so the next
+        data move theta_i at once. The other thrusters keep their block of Lambda, which is the information
+        the old data give them with the detected weights known at their old values, and take
+        ``parameters`` (the estimate from before the fault, chosen by the caller) instead of their current
+        theta, which the RLS has dragged towards explaining the fault with their columns. A detected
+        thruster's theta keeps its current value. Used by ``fault_knowledge="identified"`` only
+        (``closedloop.fault_knowledge.Identifier``); ``"estimated"`` never calls it.
+
+        Parameters
+        ----------
+        thrusters : sequence of int
+            The detected thrusters.
+        parameters : array (m,)
+            The theta to restart the others from; the detected thrusters' entries are ignored.
+        """
+        start = np.array(parameters, dtype=float)
+        detected = np.asarray(thrusters, dtype=int)
+        if start.shape != self._unclamped.shape or not np.all(np.isfinite(start)):
+            raise ValueError(
+                f"parameters must be finite with shape {self._unclamped.shape}, got {start.shape}"
+            )
+        if detected.ndim != 1 or np.any((detected < 0) | (detected >= start.size)):
+            raise ValueError(f"thrusters must be columns of B in [0, {start.size}), got {thrusters!r}")
+        start[detected] = self._unclamped[detected]
+        information = self._information.copy()
+        information[detected, :] = 0.0
+        information[:, detected] = 0.0
+        information[detected, detected] = self._floor[detected]
+        self._information = information
+        self._inverse = np.linalg.inv(information)
+        self._unclamped = start
 
     def _regress(self, nu: np.ndarray, drift: np.ndarray) -> None:
         assert self._previous is not None  # update() regresses from the second sample on

@@ -22,6 +22,11 @@ lies along):
 * **Start-up.** No alarm is raised before ``warmup`` s: the observer's filter L(s) = K_O / (s + K_O)
   and the state observer settle in a few 1 / K_O (a choice: 3 / K_O = 1.5 s at K_O = 2 /s).
 
+:meth:`IsolatingDetector.explained_share` gives E_i as a share of the recent innovation energy
+sum_k mu^(K-k) |e_k|^2 (at most 1, by Cauchy-Schwarz): 1 when column i alone explains the residual, about
+1 / k' for a persistent residual of random direction in the k' DOFs (``closedloop.fault_knowledge``
+restarts its RLS only above that).
+
 Raise, hold and clear otherwise follow ``estimation.faults`` (``FaultEstimatorSettings``).
 """
 
@@ -82,6 +87,7 @@ class IsolatingDetector:
         self._hold = round(estimator.hold / estimator.dt)
         self._projection = np.zeros(thrusters)
         self._energy = np.zeros(thrusters)
+        self._innovation = 0.0
         self._above = np.zeros(thrusters, dtype=int)
         self._alarms = np.zeros(thrusters, dtype=bool)
         self.detections: tuple[Detection, ...] = ()
@@ -95,6 +101,13 @@ class IsolatingDetector:
         """E_i (m,): the recent innovation energy each single-thruster hypothesis explains."""
         return np.where(self._energy > 0.0, self._projection**2 / np.maximum(self._energy, 1e-300), 0.0)
 
+    def explained_share(self) -> np.ndarray:
+        """E_i / sum_k mu^(K-k) |e_k|^2 (m,) in [0, 1]: the share of the recent innovation energy that the
+        single-fault hypothesis of thruster i explains (0 before any innovation)."""
+        if self._innovation <= 0.0:
+            return np.zeros_like(self._energy)
+        return np.minimum(self.explained() / self._innovation, 1.0)
+
     def update(
         self,
         time: float,
@@ -106,6 +119,7 @@ class IsolatingDetector:
         """One step's w_hat, confidence, innovation e (k',) and regressor Phi (k', m); the alarms."""
         self._projection = self._forget * self._projection + regressor.T @ innovation
         self._energy = self._forget * self._energy + np.sum(regressor**2, axis=0)
+        self._innovation = self._forget * self._innovation + float(innovation @ innovation)
         explained = self.explained()
         isolated = explained >= self.settings.share * explained.max(initial=0.0)
         s = self.estimator

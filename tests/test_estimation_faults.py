@@ -25,6 +25,7 @@ import pytest
 from estimation.faults import FaultEstimate, FaultEstimatorSettings, ThrusterFaultEstimator
 from estimation.observer import ExtendedKalmanFilter, ObserverSettings
 from plant.dynamics import generalised_force, rhs
+from plant.integrators import rk4_step
 from plant.parameters import ODIN
 from plant.sensors import Sensor, SensorSuite
 from plant.vehicle import Plant
@@ -309,3 +310,78 @@ def test_the_compiled_health_test_equals_its_numpy_source():
         for got, want in zip(faults._health(*arguments), faults._health.py_func(*arguments), strict=True):
             assert np.asarray(got).dtype == np.asarray(want).dtype, trial
             np.testing.assert_array_equal(got, want)
+
+
+def heavy_linear_run(restart_at: float | None) -> np.ndarray:
+    """theta per step on :class:`LinearVehicle` with the Heavy's B, noise-free, open loop: a steady surge and
+    heave demand (the four verticals hold like thrusts, so their columns are alike) plus a multi-sine
+    along null(B); thruster 5 (index 4) dies at 5 s. ``restart_at``: restart thruster 4 then, from theta
+    at 4.99 s (the truth, before the death)."""
+    from plant import vehicles
+
+    vehicle = LinearVehicle()
+    vehicle.effectiveness = vehicles.get("bluerov2-heavy").effectiveness
+    null = np.linalg.svd(vehicle.effectiveness)[2][6:].T
+    steady = np.linalg.pinv(vehicle.effectiveness) @ np.array([0.1, 0.0, 0.2, 0.0, 0.0, 0.0])
+    estimator = ThrusterFaultEstimator(
+        vehicle.rhs, vehicle.effectiveness, vehicle.scale, FaultEstimatorSettings(dt=DT, min_excitation=0.02)
+    )
+    x = np.zeros(12)
+    truth = np.ones(8)
+    history = []
+    for k in range(800):
+        t = k * DT
+        truth[4] = 0.0 if t >= 5.0 else 1.0
+        command = steady + 0.3 * null @ np.sin(2.0 * np.pi * np.array([0.17, 0.29]) * t)
+        estimator.update(t, x, command)
+        history.append(estimator.parameters)
+        if restart_at is not None and k == round(restart_at / DT):
+            estimator.restart([4], history[round(4.99 / DT)])
+        tau = vehicle.scale * (vehicle.effectiveness @ (truth * command))
+        x = rk4_step(lambda state, tau=tau: vehicle.rhs(state, tau), x, DT)
+    return np.array(history)
+
+
+def test_a_restart_after_a_death_returns_the_other_weights_to_the_truth():
+    """The oracle is the synthetic truth (1 everywhere, 0 on thruster 5 from 5 s). Half a second after the
+    death the RLS has dragged the other verticals down; restarted then from the pre-fault estimate, they
+    are within 0.05 of 1 three seconds after the death (measured 0.019) and thruster 5 within 0.15 of 0
+    (0.08); the same data without the restart leave a healthy one off by more than 0.15 (measured 0.22)
+    and thruster 5 above 0.3 (0.48)."""
+    others = np.arange(8) != 4
+    restarted = heavy_linear_run(restart_at=5.5)[-1]
+    plain = heavy_linear_run(restart_at=None)[-1]
+    assert np.max(np.abs(restarted[others] - 1.0)) < 0.05, restarted
+    assert abs(restarted[4]) < 0.15, restarted
+    assert np.max(np.abs(plain[others] - 1.0)) > 0.15, plain
+    assert plain[4] > 0.3, plain
+
+
+def test_a_restart_clears_only_the_detected_thrusters_information():
+    """Straight after a restart of thruster 4 the confidence 1 - delta_4 (Lambda^-1)_44 is 0 (its row and
+    column of Lambda are the floor's alone); a thruster not restarted keeps what it had."""
+    vehicle = LinearVehicle()
+    estimator = ThrusterFaultEstimator(vehicle.rhs, vehicle.effectiveness, vehicle.scale, DEFAULTS)
+    frequencies = 2.0 * np.pi * np.linspace(0.23, 0.91, 8)
+    x = np.zeros(12)
+    for k in range(300):
+        command = 0.6 * np.sin(frequencies * k * DT + np.arange(8))
+        estimator.update(k * DT, x, command)
+        x = rk4_step(
+            lambda state, c=command: vehicle.rhs(state, vehicle.scale * (vehicle.effectiveness @ c)), x, DT
+        )
+    before = 1.0 - estimator._floor * np.diag(estimator._inverse)
+    estimator.restart([4], np.full(8, 0.7))
+    after = 1.0 - estimator._floor * np.diag(estimator._inverse)
+    assert before[4] > 0.9 and after[4] == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_array_equal(estimator.parameters[np.arange(8) != 4], 0.7)
+    assert estimator.parameters[4] != 0.7
+    assert np.all(after[np.arange(8) != 4] >= before[np.arange(8) != 4] - 1e-12)
+
+
+def test_bad_restarts_raise_clear_value_errors():
+    estimator = ThrusterFaultEstimator(ODIN_RHS, ODIN.effectiveness, ODIN.force_scale, DEFAULTS)
+    with pytest.raises(ValueError, match="parameters must be finite with shape"):
+        estimator.restart([0], np.ones(3))
+    with pytest.raises(ValueError, match="thrusters must be columns of B"):
+        estimator.restart([4], np.ones(4))

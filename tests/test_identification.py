@@ -165,3 +165,76 @@ def test_identified_reads_a_factor_on_the_heavys_horizontals_as_healthy_vertical
     factor = np.r_[np.full(4, 0.8), np.ones(4)]
     history = steady_run("bluerov2-heavy", weights * factor, Excitation(amplitude=0.15), 25.0)
     np.testing.assert_allclose(history[-1], weights, atol=0.05)
+
+
+def heavy_linear_identification(restart: bool, onset: float, seconds: float) -> tuple[np.ndarray, tuple]:
+    """``Identifier`` on a noise-free linear 6-DOF model with the Heavy's B, M nu' = scale B diag(w) T - D nu,
+    open loop: a steady surge and heave demand (the verticals hold like thrusts, so their columns are
+    alike) plus a multi-sine along null(B); thruster 5 (index 4) dead from ``onset``. (w_hat per step,
+    detections)."""
+    b = vehicles.get("bluerov2-heavy").effectiveness
+    mass = np.array([30.0, 40.0, 50.0, 2.0, 3.0, 4.0])
+    damping = np.array([20.0, 25.0, 30.0, 1.0, 1.5, 2.0])
+    scale = np.array([60.0, 60.0, 80.0, 8.0, 8.0, 6.0])
+
+    def rhs(state: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        return np.concatenate([state[6:], (tau - damping * state[6:]) / mass])
+
+    null = np.linalg.svd(b)[2][6:].T
+    steady = np.linalg.pinv(b) @ np.array([0.1, 0.0, 0.2, 0.0, 0.0, 0.0])
+    identifier = Identifier(rhs, b, scale, DT, None, None, restart=restart)
+    state = np.zeros(12)
+    truth = np.ones(8)
+    history = []
+    for k in range(round(seconds / DT)):
+        t = k * DT
+        truth[4] = 0.0 if t >= onset else 1.0
+        command = steady + 0.3 * null @ np.sin(2.0 * np.pi * np.array([0.17, 0.29]) * t)
+        estimate = identifier.update(t, state, command)
+        history.append(estimate.weights)
+        tau = scale * (b @ (truth * command))
+        state = rk4_step(lambda x, tau=tau: rhs(x, tau), state, DT)
+    return np.array(history), estimate.detections
+
+
+def test_the_restart_on_a_detection_brings_every_weight_back_to_the_truth():
+    """Thruster 5 dies at 5 s; the isolating detector names it (the same instant with or without the
+    restart: the restart acts only after a detection). The oracle is the synthetic truth: with the
+    restart every weight is within 0.05 of it at 9.99 s (measured 0.03), while the plain RLS still has
+    the healthy verticals dragged down (measured 0.24 off) and thruster 5 above 0.15 (0.17)."""
+    truth = np.r_[np.ones(4), 0.0, np.ones(3)]
+    restarted, found = heavy_linear_identification(True, 5.0, 10.0)
+    plain, found_plain = heavy_linear_identification(False, 5.0, 10.0)
+    assert [d.thruster for d in found] == [d.thruster for d in found_plain] == [4]
+    assert found[0].time == found_plain[0].time
+    assert np.max(np.abs(restarted[-1] - truth)) < 0.05, restarted[-1]
+    assert np.max(np.abs(plain[-1] - truth)) > 0.15, plain[-1]
+
+
+def test_the_explained_share_is_one_along_a_column_zero_across_it_and_one_over_k_for_a_random_direction():
+    """Geometry as the oracle: a residual e = Phi_2 delta is all explained by thruster 2's column; in the
+    DOF space orthogonal to column 3 (Phi_3 fixed), column 3 explains none of it; a persistent residual
+    of random direction in k' = 6 DOFs gives a fixed column e's squared cosine with it, 1 / 6 on average
+    over directions (the mean of 1000 within 0.02)."""
+    rng = np.random.default_rng(3)
+    settings = FaultEstimatorSettings(dt=DT)
+    along = IsolatingDetector(4, settings, IsolationSettings())
+    for k in range(200):
+        regressor = rng.normal(size=(3, 4))
+        regressor[:, 3] = [0.0, 0.0, 1.0]
+        along.update(k * DT, np.ones(4), np.ones(4), regressor[:, 1] * -0.5, regressor)
+    share = along.explained_share()
+    assert share[1] == pytest.approx(1.0, abs=1e-9)
+    orthogonal = IsolatingDetector(4, settings, IsolationSettings())
+    for k in range(200):
+        regressor = rng.normal(size=(3, 4))
+        regressor[:, 3] = [0.0, 0.0, 1.0]
+        orthogonal.update(k * DT, np.ones(4), np.ones(4), np.array([0.4, -0.2, 0.0]), regressor)
+    assert orthogonal.explained_share()[3] == pytest.approx(0.0, abs=1e-12)
+    column = np.eye(6, 1)
+    shares = []
+    for _ in range(1000):
+        random = IsolatingDetector(1, settings, IsolationSettings())
+        random.update(0.0, np.ones(1), np.ones(1), rng.normal(size=6), column)
+        shares.append(random.explained_share()[0])
+    assert np.mean(shares) == pytest.approx(1.0 / 6.0, abs=0.02)  # standard error 0.006
