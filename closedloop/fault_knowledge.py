@@ -185,13 +185,14 @@ class Identifier:
     innovation energy (:meth:`estimation.isolation.IsolatingDetector.explained_share`; k' the DOFs the
     thrusters reach), the share one column gets on average from a persistent residual of random
     direction, such as an unmodelled force (a choice of level). Measured on the tuning seed 0 (lab tank,
-    ``identified`` with excitation): the Heavy's false alarms had 0.05-0.11, its true detections
-    0.42-0.60 (k' = 6); most of Odin's detections had less than 1 / 3, three of its weights changing at
-    once at 10 s. A detection below the level stays an alarm but does not restart the RLS: clearing a
-    healthy thruster's information, or rolling the others back over a change of several thrusters, made
-    the estimate worse (on Odin it set off further false alarms). The restart is RLS covariance
-    resetting on a detected change (Goodwin & Sin 1984, *Adaptive Filtering, Prediction and Control*;
-    Gustafsson 2000, *Adaptive Filtering and Change Detection*), confined to the isolated parameter.
+    ``identified`` with excitation, the restart ungated): the Heavy's false alarms had 0.05-0.11, its
+    true detections 0.42-0.60 (k' = 6); most of Odin's detections had less than 1 / 3, three of its
+    weights changing at once at 10 s. A detection below the level stays an alarm but does not restart
+    the RLS: clearing a healthy thruster's information, or rolling the others back over a change of
+    several thrusters, made the estimate worse (on Odin it set off further false alarms). The restart
+    is RLS covariance resetting on a detected change (Goodwin & Sin 1984, *Adaptive Filtering,
+    Prediction and Control*; Gustafsson 2000, *Adaptive Filtering and Change Detection*), confined to
+    the isolated parameter.
 
     Parameters
     ----------
