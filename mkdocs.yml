@@ -21,6 +21,7 @@ nav:
   - Paper errata: paper-errata.md
   - Solver facts: solver-facts.md
   - BlueROV2 Heavy campaign: heavy-campaign.md
+  - Estimation study: estimation-study.md
   - Your vehicle: your-vehicle.md
   - API reference:
       - allocators:
