@@ -105,7 +105,6 @@ class TableMap:
         self.structure = structure
         self.weights = weights  # dead thrusters 0
         self.valid = valid
-        self.offsets = structure.offsets(weights, valid)
         self.lower, self.upper = structure.lower, structure.upper
         self.thrusters = structure.tables.thrusters
         self._plan: np.ndarray | None = None
@@ -115,12 +114,19 @@ class TableMap:
         self.compiled = COMPILED
         if COMPILED:
             self._kernel = _compiled(structure)
-            self._plan = _numba().extended(_plan_prefix(structure, valid), self.offsets, weights)
+            self._plan = _numba().extended(_plan_prefix(structure, valid), structure.dense, valid, weights)
             self.into = self._kernel.bound(self._plan)
         else:  # numpy: per-facet maps, all at once where few and flat, else as demands reach them
             self._composed = kernel.composed(structure.tables, self.offsets, weights, self.lower, self.upper)
             if self._composed is None:
                 self._lazy = kernel.LazyMap(structure.tables, self.offsets, weights, self.lower, self.upper)
+
+    @cached_property
+    def offsets(self) -> np.ndarray:
+        """(P, 2) offsets d(+h), d(-h) of every plane (:meth:`allocators.kernel.Structure.offsets`; inf for a
+        plane that is no facet). The compiled kernel's plan holds their inverses (built from the weights
+        in one call), so they are derived only when asked for: by the numpy kernel and the export."""
+        return self.structure.offsets(self.weights, self.valid)
 
     def solve(self, demand: np.ndarray) -> tuple[np.ndarray, float]:
         """(thrust (m,), t*) for one demand (k,): the lexicographic optimum, Durham-scaled beyond t* = 1."""

@@ -118,34 +118,38 @@ def pack(tables: FlatTables, support: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return np.concatenate([header, *int_parts]), np.concatenate([*float_parts, *transposed])
 
 
-def plan_array(
-    lower: np.ndarray,
-    upper: np.ndarray,
-    valid: np.ndarray,
-    offsets: np.ndarray | None = None,
-    weights: np.ndarray | None = None,
-) -> np.ndarray:
-    """[lower (m), upper (m), valid (P), 1 / d(+h) (P), 1 / d(-h) (P), weights (m)]: what one plan adds to
-    the tables, the offsets only with ``offsets`` (P, 2) (1 / inf = 0 for a plane that is no facet) and
-    the weights (read by :func:`_into` from the end) only with ``weights``. :func:`extended` appends the
-    last two to a kept first part."""
-    prefix = np.concatenate([lower, upper, valid.astype(float)])
-    return prefix if offsets is None or weights is None else extended(prefix, offsets, weights)
+def plan_array(lower: np.ndarray, upper: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """[lower (m), upper (m), valid (P)]: the first part of what one plan adds to the tables, kept per
+    facet mask; rows with weights of their own read only this part, a plan of one weight vector the whole
+    of :func:`extended`'s."""
+    return np.concatenate([lower, upper, valid.astype(float)])
 
 
 @_jit
-def extended(prefix: np.ndarray, offsets: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """:func:`plan_array` from its first part [lower, upper, valid], the offsets (P, 2) and the weights.
+def extended(prefix: np.ndarray, dense: np.ndarray, valid: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """[prefix, 1 / d(+h) (P), 1 / d(-h) (P), weights (m)]: the plan array of one weight vector, from
+    :func:`plan_array`'s ``prefix``, the offsets d = ``dense`` @ w (``Structure.dense``, (2P, m): d(+h) of
+    every plane, then d(-h)) and the weights (read by :func:`_into` from the end).
 
-    Compiled: a plan per fresh weight vector builds one (``prepare``), and one call here replaces five
-    numpy calls and an ``errstate`` context. A zero offset (a level whose out-of-plane thrusters are
-    dead) gives 1 / 0 = inf, as numpy's division does (``error_model="numpy"``: no exception)."""
-    n, planes, m = prefix.shape[0], offsets.shape[0], weights.shape[0]
+    A plane that is no facet (``valid`` False) gets 1 / inf = 0; a zero offset (a level whose out-of-plane
+    thrusters are dead) 1 / 0 = inf, as numpy's division gives (``error_model="numpy"``: no exception).
+    Compiled: a plan per fresh weight vector builds one (``prepare``), in one call instead of the numpy
+    product, its reshape, the facet mask's pass and the inverses (``Structure.offsets``, whose offsets the
+    compiled kernel does not need: :attr:`allocators.kernel_map.TableMap.offsets` derives them when
+    asked)."""
+    n, m = prefix.shape[0], weights.shape[0]
+    planes = valid.shape[0]
     out = np.empty(n + 2 * planes + m)
     out[:n] = prefix
     for side in range(2):
         for p in range(planes):
-            out[n + side * planes + p] = 1.0 / offsets[p, side]
+            if not valid[p]:
+                out[n + side * planes + p] = 0.0
+                continue
+            d = 0.0
+            for j in range(m):
+                d += dense[side * planes + p, j] * weights[j]
+            out[n + side * planes + p] = 1.0 / d
     out[n + 2 * planes :] = weights
     return out
 
