@@ -849,14 +849,27 @@ CAMPAIGN_DIRECTORY = "campaign-heavy"
 
 @dataclass(frozen=True)
 class CampaignSection:
-    """What :func:`reproduce_campaign` wrote, how many runs it computed and reused, and how long it took."""
+    """What a campaign step of :func:`reproduce` wrote (the Heavy's campaign, issue 18's study), how many
+    runs it computed and reused, how long it took, and its section of ``index.md``: ``title`` and
+    ``table`` (the campaign's summary in markdown)."""
 
+    title: str
     directory: Path
     results: pd.DataFrame
     files: tuple[Path, ...]
     computed: int
     reused: int
     seconds: float
+    table: str
+
+    @classmethod
+    def of(
+        cls, title: str, directory: Path, done: campaigns.Campaign, files: list[Path], table: str
+    ) -> CampaignSection:
+        """The section of a finished campaign ``done`` run in ``directory``."""
+        return cls(
+            title, directory, done.results, tuple(files), done.computed, done.reused, done.seconds, table
+        )
 
     def markdown(self, root: Path) -> str:
         """The campaign's part of ``index.md``: its summary table, links relative to ``root``."""
@@ -865,12 +878,12 @@ class CampaignSection:
         )
         return "\n".join(
             [
-                "## BlueROV2 Heavy campaign (beyond the paper)",
+                f"## {self.title}",
                 "",
                 f"{len(self.results)} runs ({self.computed} computed, {self.reused} reused from "
                 f"{(self.directory / 'runs').relative_to(root).as_posix()}) in {self.seconds:.0f} s.",
                 "",
-                campaigns.heavy_markdown(self.results).split("\n", 2)[2],
+                self.table,
                 f"Data: {links}",
                 "",
             ]
@@ -887,7 +900,8 @@ def reproduce_campaign(
     grid = campaigns.heavy_quick_grid() if quick else campaigns.heavy_grid()
     done = campaigns.run_campaign(grid, out, jobs=jobs, progress=progress)
     files = campaigns.write_campaign(done, out, draw=False)
-    return CampaignSection(out, done.results, tuple(files), done.computed, done.reused, done.seconds)
+    table = campaigns.heavy_markdown(done.results).split("\n", 2)[2]
+    return CampaignSection.of("BlueROV2 Heavy campaign (beyond the paper)", out, done, files, table)
 
 
 # -- issue 18's estimation study -----------------------------------------------------------------------
@@ -898,35 +912,6 @@ ESTIMATION_DIRECTORY = "estimation"
 ESTIMATION_SEEDS = (1, 2, 3, 4, 5)
 
 
-@dataclass(frozen=True)
-class EstimationSection:
-    """What :func:`reproduce_estimation` wrote, how many runs it computed and reused, and how long."""
-
-    directory: Path
-    results: pd.DataFrame
-    files: tuple[Path, ...]
-    computed: int
-    reused: int
-    seconds: float
-
-    def markdown(self, root: Path) -> str:
-        """The study's part of ``index.md``: its table, links relative to ``root``."""
-        links = ", ".join(
-            f"[{p.relative_to(root).as_posix()}]({p.relative_to(root).as_posix()})" for p in self.files
-        )
-        return "\n".join(
-            [
-                "## Telling the thrusters apart: the estimation study (issue 18, beyond the paper)",
-                "",
-                f"{len(self.results)} runs ({self.computed} computed, {self.reused} reused from "
-                f"{(self.directory / 'runs').relative_to(root).as_posix()}) in {self.seconds:.0f} s. "
-                + estimation_study.markdown(self.results),
-                f"Data: {links}",
-                "",
-            ]
-        )
-
-
 def reproduce_estimation(
     directory: str | Path,
     *,
@@ -934,7 +919,7 @@ def reproduce_estimation(
     quick: bool = False,
     progress: bool = False,
     draw: bool = True,
-) -> EstimationSection:
+) -> CampaignSection:
     """Issue 18's study in ``directory`` (``runs/`` resumed): :func:`benchmarks.estimation_study.grid` over
     :data:`ESTIMATION_SEEDS` in the lab tank behind ``linf``, or with ``quick`` its smoke test (Odin's
     circle and the Heavy's helix, 3 s, seed 1, with and without excitation); ``results.csv``,
@@ -955,7 +940,8 @@ def reproduce_estimation(
             estimation_study.figure(case, out / f"weights_{case}.png", duration=duration)
             for case in ("circle", "helix")
         ]
-    return EstimationSection(out, done.results, tuple(files), done.computed, done.reused, done.seconds)
+    title = "Telling the thrusters apart: the estimation study (issue 18, beyond the paper)"
+    return CampaignSection.of(title, out, done, files, estimation_study.markdown(done.results))
 
 
 # -- everything -----------------------------------------------------------------------------------------

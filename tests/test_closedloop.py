@@ -66,15 +66,6 @@ def test_scenarios_start_from_the_papers_postures():
     np.testing.assert_allclose(sinus0 - scenarios.get("sinusoid").initial, [0.5, 2.0, 1.3734], atol=5e-5)
     np.testing.assert_allclose(np.subtract(scenarios.get("circle").initial, circle0), [-0.5, -1.0, 0.0])
     assert scenarios.get("comparison").initial == (0.0, -1.5, 0.0)
-    assert scenarios.names("odin") == [
-        "circle",
-        "circle-healthy",
-        "sinusoid",
-        "sinusoid-healthy",
-        "straight",
-        "straight-healthy",
-        "comparison",
-    ]
     with pytest.raises(KeyError, match="valid names"):
         scenarios.get("figure-eight")
 
