@@ -50,6 +50,7 @@ from benchmarks.runner import CorruptResultError, ResumeWarning, completed
 from closedloop import conditions as presets
 from closedloop import metrics, scenarios, simulate
 from closedloop.fault_knowledge import detection_thresholds
+from closedloop.metrics import peak_utilisation
 from closedloop.schema import Columns
 from plant.parameters import OdinParameters
 
@@ -267,9 +268,12 @@ def onset_delays(run: pd.DataFrame) -> list[dict[str, Any]]:
     never detected then (missed). Empty for a run without estimated weights."""
     if "w_hat_1" not in run.columns:
         return []
-    t = run["t"].to_numpy()
     true = run[list(Columns.of(run).per_thruster("weight"))].to_numpy()
-    detections = run.attrs.get("detections", [])
+    return _onset_delays(run["t"].to_numpy(), true, run.attrs.get("detections", []))
+
+
+def _onset_delays(t: np.ndarray, true: np.ndarray, detections: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """:func:`onset_delays` from the times, the true weights (N, m) and the detections."""
     found = []
     for thruster, onset in _fault_onsets(true, t):
         lasting = t[(t >= onset) & (true[:, thruster] <= FAULTY_WEIGHT)]
@@ -286,17 +290,18 @@ def _weight_error_at(t: np.ndarray, error: np.ndarray, time: float) -> float:
     return float(error[min(int(np.searchsorted(t, time - 1e-9)), t.size - 1)])
 
 
-def estimation_figures(run: pd.DataFrame) -> dict[str, float]:
+def estimation_figures(run: pd.DataFrame, window: float = WINDOW) -> dict[str, float]:
     """The fault estimator's numbers of a run with estimated weights (issue 18), NaN without them.
 
     ``weight_error_first_phase``: max_i |w_hat_i - w_i| at the last step before the true weights first
     change (the end of the first fault phase); ``weight_error_settled``: the same 10 s after their last
     change; ``weight_error_end``: at the last step; ``false_alarms``: detections of a thruster whose true
     loss was below :data:`CLEAR_LOSS` then; ``detection_delay`` and ``missed_faults``: the mean delay
-    over the detected onsets of :func:`onset_delays` and how many were missed.
+    over the detected onsets of :func:`onset_delays` and how many were missed; ``weight_error``: the
+    mean over the final ``window`` s of max_i |w_hat_i - w_i|.
     """
     numbers = dict.fromkeys(
-        ("weight_error_first_phase", "weight_error_settled", "weight_error_end"), math.nan
+        ("weight_error", "weight_error_first_phase", "weight_error_settled", "weight_error_end"), math.nan
     )
     numbers.update(detection_delay=math.nan, missed_faults=math.nan, false_alarms=math.nan)
     if "w_hat_1" not in run.columns:
@@ -311,8 +316,10 @@ def estimation_figures(run: pd.DataFrame) -> dict[str, float]:
     last_change = float(t[changes[-1] + 1]) if changes.size else 0.0
     numbers["weight_error_settled"] = _weight_error_at(t, error, last_change + 10.0)
     numbers["weight_error_end"] = float(error[-1])
-    delays = [onset["delay"] for onset in onset_delays(run)]
+    inside = t >= t[-1] + float(run.attrs["dt"]) - window - 1e-9
+    numbers["weight_error"] = float(np.mean(error[inside]))
     detections = run.attrs.get("detections", [])
+    delays = [onset["delay"] for onset in _onset_delays(t, true, detections)]
     index = np.clip(np.searchsorted(t, [d["time"] for d in detections]), 0, t.size - 1)
     false = sum(
         1 for d, k in zip(detections, index, strict=True) if 1.0 - true[k, d["thruster"] - 1] < CLEAR_LOSS
@@ -338,8 +345,8 @@ def run_figures(run: pd.DataFrame, window: float = WINDOW) -> dict[str, float]:
     ``rms_error_after_5s``, the same over t >= :data:`SETTLE`; ``peak_utilisation``, the largest
     thrust over its bound (T / upper or T / lower, every thruster and step); ``excitation_level``, the mean
     share of the null-space excitation applied (0 without).
-    Faults, runs with estimated weights only: :func:`estimation_figures`, and ``weight_error``, the
-    mean over the window of max_i |w_hat_i - w_i|.
+    Faults, runs with estimated weights only: :func:`estimation_figures` (``weight_error`` over the same
+    final ``window``).
     """
     found = metrics(run, window=window)
     numbers = {key: found[key] for key in METRICS if key in found}
@@ -352,26 +359,11 @@ def run_figures(run: pd.DataFrame, window: float = WINDOW) -> dict[str, float]:
     numbers["rms_error_after_5s"] = (
         float(np.sqrt(np.mean(error[settled] ** 2))) if settled.any() else math.nan
     )
-    schema = Columns.of(run)
-    numbers["peak_utilisation"] = _peak_utilisation(run[list(schema.per_thruster("thrust"))].to_numpy(), run)
+    thrust = run[list(Columns.of(run).per_thruster("thrust"))].to_numpy()
+    numbers["peak_utilisation"] = peak_utilisation(run, thrust)
     numbers["excitation_level"] = float(run["excitation"].mean()) if "excitation" in run.columns else 0.0
-    numbers.update(estimation_figures(run))
-    numbers["weight_error"] = math.nan
-    if "w_hat_1" not in run.columns:
-        return numbers
-    true = run[list(schema.per_thruster("weight"))].to_numpy()
-    estimate = run[list(schema.per_thruster("w_hat"))].to_numpy()
-    inside = t >= t[-1] + float(run.attrs["dt"]) - window - 1e-9
-    numbers["weight_error"] = float(np.mean(np.max(np.abs(estimate - true)[inside], axis=1)))
+    numbers.update(estimation_figures(run, window))
     return numbers
-
-
-def _peak_utilisation(thrust: np.ndarray, run: pd.DataFrame) -> float:
-    """max over steps and thrusters of T / upper (T >= 0) or T / lower; NaN without ``attrs["bounds"]``."""
-    if "bounds" not in run.attrs:
-        return math.nan
-    lower, upper = (np.asarray(b, dtype=float) for b in run.attrs["bounds"])
-    return float(np.max(np.where(thrust >= 0.0, thrust / upper, thrust / lower), initial=0.0))
 
 
 def execute(run: CampaignRun) -> dict[str, Any]:

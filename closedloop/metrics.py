@@ -133,6 +133,15 @@ def metrics(run: pd.DataFrame, window: float | None = 20.0, band: float = BAND) 
     }
 
 
+def peak_utilisation(run: pd.DataFrame, thrust: np.ndarray) -> float:
+    """max over the rows of ``thrust`` and its thrusters of T / upper (T >= 0) or T / lower, the bounds in
+    ``attrs["bounds"]``; NaN without them."""
+    if "bounds" not in run.attrs:
+        return float("nan")
+    lower, upper = (np.asarray(b, dtype=float) for b in run.attrs["bounds"])
+    return float(np.max(np.where(thrust >= 0.0, thrust / upper, thrust / lower), initial=0.0))
+
+
 def at_bound_fraction(run: pd.DataFrame, thrust: np.ndarray) -> float:
     """Share of the rows of ``thrust`` with some thrust within :data:`AT_BOUND` of ``attrs["bounds"]``."""
     if "bounds" not in run.attrs:
