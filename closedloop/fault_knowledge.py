@@ -251,10 +251,11 @@ class Identifier:
         known = len(self._detector.detections)
         alarms = self._detector.update(time, weights, estimate.confidence, y - phi @ prior, phi)
         if self._restart:
-            share = self._detector.explained_share()
-            raised = [
-                d.thruster for d in self._detector.detections[known:] if share[d.thruster] > 1.0 / y.size
-            ]
+            new = self._detector.detections[known:]
+            raised: list[int] = []
+            if new:  # the explained share is needed only on a new detection
+                share = self._detector.explained_share()
+                raised = [d.thruster for d in new if share[d.thruster] > 1.0 / y.size]
             if raised:
                 weights = self._restarted(raised)
             elif time >= self._warmup:
